@@ -1,0 +1,163 @@
+"""Input checks shared by every public entry point.
+
+Each helper coerces a user value to the float array or scalar the design maths
+needs, and raises a :class:`ValueError` or :class:`TypeError` whose message names
+the parameter, shows the value and says what was expected, so that a bad argument
+never surfaces as a NumPy error from deep inside a computation.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "SingularDesignError",
+    "as_matrix",
+    "as_vector",
+    "check_integer",
+    "check_scalar",
+    "fmt",
+    "readonly",
+]
+
+
+class SingularDesignError(ValueError):
+    """A design needs the inverse of a matrix that is singular or nearly so.
+
+    Attributes
+    ----------
+    condition_number : float
+        The 2-norm condition number of the offending matrix (``inf`` when exactly
+        singular).
+    """
+
+    def __init__(self, message: str, condition_number: float) -> None:
+        super().__init__(message)
+        self.condition_number = condition_number
+
+
+def fmt(value: Any, *, limit: int = 120) -> str:
+    """Short printable form of a user value for error messages."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind in "biufc" and arr.ndim > 0:
+            text = np.array2string(arr, precision=6, separator=", ", threshold=12)
+        else:
+            text = repr(value)
+    except Exception:  # pragma: no cover - repr of exotic objects
+        text = repr(value)
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _as_float_array(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    if value is None:
+        raise TypeError(f"{name} must be an array of real numbers; got None")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        if np.iscomplexobj(value):
+            raise TypeError(f"{name} must be real-valued; got complex values {fmt(value)}") from exc
+        raise TypeError(
+            f"{name} must be an array of real numbers; got {type(value).__name__} {fmt(value)}"
+        ) from exc
+    return arr
+
+
+def _check_finite(name: str, arr: NDArray[np.float64]) -> None:
+    if not np.all(np.isfinite(arr)):
+        bad = "NaN" if np.any(np.isnan(arr)) else "inf"
+        raise ValueError(f"{name} must contain only finite numbers; got {bad} in {fmt(arr)}")
+
+
+def as_matrix(
+    name: str,
+    value: ArrayLike,
+    *,
+    rows: int | None = None,
+    cols: int | None = None,
+    finite: bool = True,
+) -> NDArray[np.float64]:
+    """Coerce ``value`` to a 2-D float array, checking its shape.
+
+    Scalars become 1 x 1 and 1-D arrays become a single row. ``rows``/``cols``
+    fix the expected shape; the message names both shapes on a mismatch.
+    """
+    arr = _as_float_array(name, value)
+    if arr.ndim == 0:
+        arr = arr.reshape(1, 1)
+    elif arr.ndim == 1:
+        arr = arr.reshape(1, -1)
+    elif arr.ndim > 2:
+        raise ValueError(f"{name} must be a 2-D matrix; got an array of shape {arr.shape}")
+    if rows is not None and arr.shape[0] != rows or cols is not None and arr.shape[1] != cols:
+        want = f"({'any' if rows is None else rows}, {'any' if cols is None else cols})"
+        raise ValueError(f"{name} must have shape {want}; got shape {arr.shape}")
+    if finite:
+        _check_finite(name, arr)
+    return arr
+
+
+def as_vector(
+    name: str, value: ArrayLike, *, size: int | None = None, finite: bool = True
+) -> NDArray[np.float64]:
+    """Coerce ``value`` to a 1-D float array (a scalar becomes length 1)."""
+    arr = _as_float_array(name, value)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be 1-D; got an array of shape {arr.shape}")
+    if size is not None and arr.size != size:
+        raise ValueError(f"{name} must have length {size}; got length {arr.size}: {fmt(arr)}")
+    if finite:
+        _check_finite(name, arr)
+    return arr
+
+
+def check_scalar(
+    name: str,
+    value: Any,
+    *,
+    positive: bool = False,
+    nonnegative: bool = False,
+    unit: str = "",
+) -> float:
+    """Return ``value`` as a finite float, optionally > 0 or >= 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
+        if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+            value = value.item()
+        else:
+            raise TypeError(
+                f"{name} must be a real number{unit and ' in ' + unit}; "
+                f"got {type(value).__name__} {fmt(value)}"
+            )
+    x = float(value)
+    suffix = f" {unit}" if unit else ""
+    if not np.isfinite(x):
+        raise ValueError(f"{name} must be a finite number{suffix}; got {x}")
+    if positive and x <= 0:
+        raise ValueError(f"{name} must be > 0{suffix}; got {x}")
+    if nonnegative and x < 0:
+        raise ValueError(f"{name} must be >= 0{suffix}; got {x}")
+    return x
+
+
+def check_integer(name: str, value: Any, *, minimum: int | None = None) -> int:
+    """Return ``value`` as an int, checking it is integral and >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer; got {type(value).__name__} {fmt(value)}")
+    n = int(value)
+    if minimum is not None and n < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}; got {n}")
+    return n
+
+
+def readonly(arr: NDArray[Any]) -> NDArray[Any]:
+    """Return a private, read-only copy of ``arr``."""
+    out = np.array(arr, copy=True)
+    out.setflags(write=False)
+    return out
