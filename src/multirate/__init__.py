@@ -5,6 +5,7 @@ perfect disturbance rejection (PDR), their single-rate baselines, an exact hybri
 simulator and the paper's hard-disk-drive study.
 """
 
+from . import hdd
 from ._validation import SingularDesignError
 from .discretize import held_input_gains, zoh_blocks
 from .lifting import LiftedPlant, lift
@@ -21,6 +22,7 @@ __all__ = [
     "held_input_gains",
     "lift",
     "open_loop_response",
+    "hdd",
     "zoh_blocks",
 ]
 

@@ -45,7 +45,12 @@ def fmt(value: Any, *, limit: int = 120) -> str:
     try:
         arr = np.asarray(value)
         if arr.dtype.kind in "biufc" and arr.ndim > 0:
-            text = np.array2string(arr, precision=6, separator=", ", threshold=12)
+            text = np.array2string(
+                arr,
+                separator=", ",
+                threshold=12,
+                formatter={"float_kind": lambda v: f"{v:.6g}"},
+            )
         else:
             text = repr(value)
     except Exception:  # pragma: no cover - repr of exotic objects
@@ -94,7 +99,7 @@ def as_matrix(
         arr = arr.reshape(1, -1)
     elif arr.ndim > 2:
         raise ValueError(f"{name} must be a 2-D matrix; got an array of shape {arr.shape}")
-    if rows is not None and arr.shape[0] != rows or cols is not None and arr.shape[1] != cols:
+    if (rows is not None and arr.shape[0] != rows) or (cols is not None and arr.shape[1] != cols):
         want = f"({'any' if rows is None else rows}, {'any' if cols is None else cols})"
         raise ValueError(f"{name} must have shape {want}; got shape {arr.shape}")
     if finite:

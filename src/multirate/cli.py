@@ -23,7 +23,10 @@ def _demo(args: argparse.Namespace) -> int:
     L = lift(plant, timing)
     np.set_printoptions(precision=6, linewidth=110)
     out = sys.stdout
-    print("HDD nominal plant K e^{-s T_d}/s^2 (tracks, volts), state [position, velocity]", file=out)
+    print(
+        "HDD nominal plant K e^{-s T_d}/s^2 (tracks, volts), state [position, velocity]",
+        file=out,
+    )
     print(f"  K = {hdd.GAIN:.6g} trk/(V s^2), T_d = {plant.delay * 1e6:.1f} us", file=out)
     print(
         f"  frame T_f = T_s = {timing.period * 1e6:.2f} us, N = {timing.N}, M = {timing.M}, "
@@ -32,7 +35,8 @@ def _demo(args: argparse.Namespace) -> int:
     )
     for name in ("A", "B", "A_tilde", "B_tilde"):
         print(f"\n{name} =\n{getattr(L, name)}", file=out)
-    print(f"\ninputs still in flight at each frame instant (lag, j): {list(L.past_inputs)}", file=out)
+    in_flight = list(L.past_inputs)
+    print(f"\ninputs still in flight at each frame instant (lag, j): {in_flight}", file=out)
     print(f"frame-rate system with delay: {L.n_z} states, dt = {L.period:.6g} s", file=out)
     if L.B_tilde.shape[0] == L.B_tilde.shape[1]:
         print(f"cond(B_tilde) = {np.linalg.cond(L.B_tilde):.4g}", file=out)

@@ -17,10 +17,10 @@ from .plant import Plant
 from .timing import FrameTiming
 
 __all__ = [
-    "FORCE_CONSTANT",
     "AMPLIFIER_GAIN",
     "CALC_DELAY",
     "EQUIV_DELAY",
+    "FORCE_CONSTANT",
     "GAIN",
     "INPUT_MULTIPLICITY",
     "MASS",
@@ -65,7 +65,10 @@ def actual_plant(
     gain_error: float = 0.0,
     delay: float = TOTAL_DELAY,
 ) -> Plant:
-    """Simulation plant ``K (1 + gain_error) e^{-s T_d} [1/s^2 + kappa/(s^2 + 2 zeta w_r s + w_r^2)]``.
+    """Simulation plant with the first resonance.
+
+    ``K (1 + gain_error) e^{-s T_d} [1/s^2 + kappa / (s^2 + 2 zeta w_r s + w_r^2)]``,
+    ``w_r = 2 pi resonance_hz``.
 
     State ``[position, velocity, q_r, q_r']`` (rigid body, then the resonance).
     """
@@ -77,5 +80,7 @@ def actual_plant(
 def timing(*, inputs: int = INPUT_MULTIPLICITY, states: int | None = None) -> FrameTiming:
     """Uniform frame timing at ``T_s`` with ``N`` inputs and ``M = N / 2`` states by default."""
     return FrameTiming.uniform(
-        SAMPLING_PERIOD, inputs=inputs, states=states if states is not None else max(inputs // 2, 1)
+        SAMPLING_PERIOD,
+        inputs=inputs,
+        states=states if states is not None else max(inputs // 2, 1),
     )

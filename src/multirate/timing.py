@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from ._validation import as_vector, check_integer, check_scalar, fmt, readonly
 
@@ -78,7 +78,7 @@ class FrameTiming:
     >>> timing.nu
     array([0.5, 1. ])
     >>> FrameTiming(1.0, mu=[0, 0.3, 1], nu=[1]).input_interval
-    1.0
+    0.7
     """
 
     period: float
@@ -147,8 +147,7 @@ class FrameTiming:
 
     def __repr__(self) -> str:
         return (
-            f"FrameTiming(period={self.period!r}, mu={self.mu.tolist()!r}, "
-            f"nu={self.nu.tolist()!r})"
+            f"FrameTiming(period={self.period!r}, mu={self.mu.tolist()!r}, nu={self.nu.tolist()!r})"
         )
 
     def __eq__(self, other: object) -> bool:

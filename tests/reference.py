@@ -1,0 +1,62 @@
+"""Independent references used only by the tests.
+
+`integrate` advances x' = A x + B u(t) with scipy's DOP853 integrator across the
+breakpoints of a piecewise-constant input; nothing here shares code with the
+library's matrix-exponential path.
+"""
+
+from __future__ import annotations
+
+from itertools import pairwise
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+RTOL = 1e-13
+ATOL = 1e-15
+
+
+def integrate(A, B, x0, segments, t0, t1):
+    """x(t1) from x(t0) = x0 under inputs held on segments [(start, end, value), ...]."""
+    A = np.asarray(A, float)
+    B = np.asarray(B, float).reshape(A.shape[0], -1)[:, 0]
+    cuts = {t0, t1}
+    for a, b, _ in segments:
+        for c in (a, b):
+            if t0 < c < t1:
+                cuts.add(c)
+    grid = sorted(cuts)
+    x = np.array(x0, float)
+    scale = max(1.0, float(np.max(np.abs(x))))
+    for lo, hi in pairwise(grid):
+        mid = 0.5 * (lo + hi)
+        u = sum(v for a, b, v in segments if a <= mid < b)
+        sol = solve_ivp(
+            lambda _t, xx, u=u: A @ xx + B * u,
+            (lo, hi),
+            x,
+            method="DOP853",
+            rtol=RTOL,
+            atol=ATOL * scale,
+        )
+        x = sol.y[:, -1]
+    return x
+
+
+def random_plant_matrices(rng, n, *, scale=1.5):
+    """A random SISO (A, B, C) whose modes are O(1) per unit time."""
+    A = rng.standard_normal((n, n)) * scale / np.sqrt(n)
+    B = rng.standard_normal((n, 1))
+    C = rng.standard_normal((1, n))
+    return A, B, C
+
+
+def random_timing_fractions(rng, N, M):
+    """Random valid mu (N+1 values) and nu (M values) with margins between points."""
+    mu = np.concatenate([[0.0], np.sort(rng.uniform(0.05, 0.95, N - 1)), [1.0]])
+    while N > 1 and np.min(np.diff(mu)) < 0.02:
+        mu = np.concatenate([[0.0], np.sort(rng.uniform(0.05, 0.95, N - 1)), [1.0]])
+    nu = np.concatenate([np.sort(rng.uniform(0.05, 0.95, M - 1)), [1.0]])
+    while M > 1 and np.min(np.diff(nu)) < 0.02:
+        nu = np.concatenate([np.sort(rng.uniform(0.05, 0.95, M - 1)), [1.0]])
+    return mu, nu

@@ -1,0 +1,32 @@
+import subprocess
+import sys
+
+import pytest
+
+from multirate.cli import main
+
+
+def test_demo_prints_lifted_hdd_matrices(capsys):
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "B_tilde =" in out and "N = 4, M = 2" in out
+    assert "(1, 2), (1, 3), (1, 4)" in out  # the 76.7 us delay keeps three inputs in flight
+
+
+def test_help_lists_commands(capsys):
+    assert main([]) == 0
+    assert "demo" in capsys.readouterr().out
+
+
+def test_console_script_help():
+    out = subprocess.run(
+        [sys.executable, "-m", "multirate.cli", "--help"], capture_output=True, text=True
+    )
+    assert out.returncode == 0 and "Multirate digital servo control" in out.stdout
+
+
+def test_demo_bad_inputs_exits_2(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["demo", "--inputs", "0"])
+    assert info.value.code == 2
+    assert "--inputs must be an integer >= 1; got 0" in capsys.readouterr().err
