@@ -19,10 +19,10 @@ __all__ = [
     "OpenLoopResponse",
     "Plant",
     "SingularDesignError",
+    "hdd",
     "held_input_gains",
     "lift",
     "open_loop_response",
-    "hdd",
     "zoh_blocks",
 ]
 
