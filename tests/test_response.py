@@ -114,7 +114,7 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match=r"fine must be an integer >= 1; got 0"):
         open_loop_response(L, np.zeros((2, 2)), fine=0)
     with pytest.raises(
-        ValueError, match=r"t_eval must lie in \[t0, t0 \+ frames T_f\] = \[0, 2\] s"
+        ValueError, match=r"t_eval must lie in \[t0, t0 \+ frames T_f \+ tau\] = \[0, 2\] s"
     ):
         open_loop_response(L, np.zeros((2, 2)), t_eval=[3.0])
     with pytest.raises(

@@ -10,19 +10,43 @@ from ._validation import SingularDesignError
 from .discretize import held_input_gains, zoh_blocks
 from .lifting import LiftedPlant, lift
 from .plant import Plant
+from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
 from .response import OpenLoopResponse, open_loop_response
+from .systems import DiscreteSystem
 from .timing import FrameTiming
+from .trajectory import (
+    ReferenceModelTrajectory,
+    SampledTrajectory,
+    SeekTrajectory,
+    Trajectory,
+    desired_state,
+    reference_model_trajectory,
+    sampled_trajectory,
+    seek_trajectory,
+)
 
 __all__ = [
+    "DiscreteSystem",
     "FrameTiming",
     "LiftedPlant",
     "OpenLoopResponse",
+    "PTCFeedforward",
+    "PerfectTrackingController",
     "Plant",
+    "ReferenceModelTrajectory",
+    "SampledTrajectory",
+    "SeekTrajectory",
     "SingularDesignError",
+    "Trajectory",
+    "design_ptc",
+    "desired_state",
     "hdd",
     "held_input_gains",
     "lift",
     "open_loop_response",
+    "reference_model_trajectory",
+    "sampled_trajectory",
+    "seek_trajectory",
     "zoh_blocks",
 ]
 

@@ -112,8 +112,9 @@ def open_loop_response(
         Points per input interval on the fine grid (default 10). Ignored if
         ``t_eval`` is given.
     t_eval : array_like, optional
-        Instants (s) in ``[t0, t0 + F T_f]`` at which to evaluate instead of the
-        regular fine grid.
+        Instants (s) in ``[t0, t0 + F T_f + tau]`` at which to evaluate instead of the
+        regular fine grid (the state until ``tau`` after the last frame depends only
+        on the given inputs).
 
     Returns
     -------
@@ -169,13 +170,14 @@ def open_loop_response(
     if t_eval is not None:
         te = as_vector("t_eval", t_eval)
         rel = te - t0
-        if np.any(rel < -1e-12 * T) or np.any(rel > F * T * (1 + 1e-12)):
+        t_hi = F * T + lifted.delay  # the last frame's inputs fix the state until then
+        if np.any(rel < -1e-12 * T) or np.any(rel > t_hi + 1e-12 * T):
             raise ValueError(
-                f"t_eval must lie in [t0, t0 + frames T_f] = [{t0:.6g}, {t0 + F * T:.6g}] s; "
-                f"got {fmt(te)}"
+                f"t_eval must lie in [t0, t0 + frames T_f + tau] = [{t0:.6g}, {t0 + t_hi:.6g}]"
+                f" s; got {fmt(te)}"
             )
         idx = np.clip(np.floor(rel / T).astype(int), 0, F - 1)
-        s = np.clip(rel - idx * T, 0.0, T)
+        s = np.clip(rel - idx * T, 0.0, T + lifted.delay)
         psi = lifted.state_map(s)
         out = lifted.output_map(s)
         vi = v[..., idx, :]

@@ -1,0 +1,398 @@
+"""Desired trajectories with exact derivatives, and the desired plant state.
+
+A trajectory gives ``y*(t)`` and its time derivatives at any instants. Three kinds:
+
+* :func:`seek_trajectory`: the paper's eq. (36), ``y*(s) = A_r / (s (tau_r s + 1)^4)``,
+  in closed form;
+* :func:`reference_model_trajectory`: the step response of any strictly proper reference
+  model, exact through matrix exponentials;
+* :func:`sampled_trajectory`: an interpolating spline through samples.
+
+All three are at rest before ``start``: ``y*(t) = y*(start)`` with zero derivatives.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from math import factorial
+from typing import Any
+
+import numpy as np
+from numpy.polynomial import Polynomial
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import BSpline, make_interp_spline
+
+from ._validation import as_vector, check_integer, check_scalar, fmt, readonly
+from .discretize import zoh_blocks
+from .plant import Plant, as_plant
+
+__all__ = [
+    "ReferenceModelTrajectory",
+    "SampledTrajectory",
+    "SeekTrajectory",
+    "Trajectory",
+    "desired_state",
+    "reference_model_trajectory",
+    "sampled_trajectory",
+    "seek_trajectory",
+]
+
+
+class Trajectory(ABC):
+    """A desired output ``y*(t)`` with derivatives.
+
+    Attributes
+    ----------
+    start : float
+        Before ``start`` (s) the trajectory rests at ``y*(start)``.
+    smoothness : int
+        Number of derivatives that are continuous everywhere (including at
+        ``start``). A plant of order ``n`` needs ``smoothness >= n - 1`` so that its
+        desired state ``[y*, ..., y*^(n-1)]`` is continuous.
+    """
+
+    start: float
+    smoothness: int
+
+    @abstractmethod
+    def derivatives(self, t: ArrayLike, order: int) -> NDArray[np.float64]:
+        """Values ``y*^(k)(t)`` for k = 0..order; shape (order + 1, len(t))."""
+
+    def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
+        """``y*(t)``, shape (len(t),)."""
+        return self.derivatives(t, 0)[0]
+
+
+def _times(t: ArrayLike) -> NDArray[np.float64]:
+    return as_vector("t", t)
+
+
+@dataclass(frozen=True, eq=False)
+class SeekTrajectory(Trajectory):
+    """Eq. (36): ``y*(s) = A_r / (s (tau_r s + 1)^4)`` with ``tau_r = 1 / (2 pi f_r)``.
+
+    In time, with ``x = (t - start) / tau_r``: ``y*(t) = A_r (1 - e^{-x} sum_{m<4} x^m / m!)``
+    (an Erlang-4 step). Its k-th derivative is ``A_r tau_r^{-k} g^{(k-1)}(x)`` with
+    ``g(x) = e^{-x} x^3 / 3!``, in closed form. Three derivatives are continuous; the
+    fourth jumps at ``start``.
+    """
+
+    amplitude: float
+    cutoff_hz: float
+    start: float = 0.0
+    smoothness: int = field(default=3, init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "amplitude", check_scalar("amplitude", self.amplitude))
+        object.__setattr__(
+            self, "cutoff_hz", check_scalar("cutoff_hz", self.cutoff_hz, positive=True, unit="Hz")
+        )
+        object.__setattr__(self, "start", check_scalar("start", self.start, unit="s"))
+
+    @property
+    def tau_r(self) -> float:
+        """Time constant ``1 / (2 pi f_r)`` in seconds."""
+        return 1.0 / (2 * np.pi * self.cutoff_hz)
+
+    def derivatives(self, t: ArrayLike, order: int) -> NDArray[np.float64]:
+        order = check_integer("order", order, minimum=0)
+        tt = _times(t)
+        tau = self.tau_r
+        x = np.maximum(tt - self.start, 0.0) / tau
+        active = tt > self.start
+        ex = np.exp(-x)
+        out = np.zeros((order + 1, tt.size))
+        tail = sum(x**m / factorial(m) for m in range(4))
+        out[0] = self.amplitude * (1.0 - ex * tail)
+        p = Polynomial([0, 0, 0, 1.0 / 6.0])  # g(x) = e^{-x} p(x)
+        for k in range(1, order + 1):
+            out[k] = np.where(active, self.amplitude * tau**-k * ex * p(x), 0.0)
+            p = p.deriv() - p
+        out[0] = np.where(active, out[0], 0.0)
+        return out
+
+
+def seek_trajectory(amplitude: float, cutoff_hz: float, *, start: float = 0.0) -> SeekTrajectory:
+    """The paper's seek trajectory, eq. (36).
+
+    Parameters
+    ----------
+    amplitude : float
+        Seek distance ``A_r`` (e.g. tracks).
+    cutoff_hz : float
+        ``f_r = 1 / (2 pi tau_r)`` in Hz (Table 2: 2.8 kHz for 1 trk, 1.7 kHz for 6 trk).
+    start : float, optional
+        Start time (s).
+
+    Examples
+    --------
+    >>> from multirate import seek_trajectory
+    >>> traj = seek_trajectory(1.0, 2800.0)
+    >>> traj([0.0, 2e-3]).round(6)
+    array([0., 1.])
+    >>> d = traj.derivatives([0.0], 4)   # position, velocity, ..., 4th derivative at t = 0
+    >>> d[:4, 0].tolist()
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    return SeekTrajectory(amplitude, cutoff_hz, start)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceModelTrajectory(Trajectory):
+    """``y*(t) = amplitude * (step response of (A, b, c))(t - start)``, exact.
+
+    The state of the reference model after a unit step is ``x_r(t) = Gamma(t)``
+    (a Van Loan block exponential), so ``y*^(k) = c A^k x_r + c A^{k-1} b`` for k >= 1
+    holds exactly for any ``A`` (singular ones included).
+    """
+
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    amplitude: float = 1.0
+    start: float = 0.0
+    smoothness: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "A", readonly(self.A))
+        object.__setattr__(self, "b", readonly(self.b))
+        object.__setattr__(self, "c", readonly(self.c))
+        q = self.A.shape[0]
+        scale = np.linalg.norm(self.c) * np.linalg.norm(self.b)
+        r = q
+        Ak = np.eye(q)
+        for k in range(q):
+            if abs(float(self.c @ Ak @ self.b)) > 1e-12 * scale * max(1.0, np.linalg.norm(Ak)):
+                r = k + 1
+                break
+            Ak = Ak @ self.A
+        # relative degree r: the step response has r - 1 continuous derivatives
+        object.__setattr__(self, "smoothness", r - 1)
+
+    def derivatives(self, t: ArrayLike, order: int) -> NDArray[np.float64]:
+        order = check_integer("order", order, minimum=0)
+        tt = _times(t)
+        s = np.maximum(tt - self.start, 0.0)
+        _, Gam = zoh_blocks(self.A, self.b.reshape(-1, 1), s)
+        xr = Gam[:, :, 0]  # (len t, q)
+        out = np.empty((order + 1, tt.size))
+        ck = self.c.copy()  # c A^k
+        prev = np.zeros_like(self.c)  # c A^{k-1}
+        for k in range(order + 1):
+            out[k] = xr @ ck + (prev @ self.b if k else 0.0)
+            prev, ck = ck, ck @ self.A
+        out *= self.amplitude
+        out[1:, tt <= self.start] = 0.0
+        return out
+
+
+def reference_model_trajectory(
+    model: Any, *, amplitude: float = 1.0, start: float = 0.0
+) -> ReferenceModelTrajectory:
+    """Step response of a strictly proper reference model ``G_r(s)``: ``y*(s) = A G_r(s)/s``.
+
+    Parameters
+    ----------
+    model : Plant, control.StateSpace, control.TransferFunction or (num, den)
+        Continuous SISO model with zero feedthrough. Its relative degree ``r`` sets
+        the smoothness (``r - 1`` continuous derivatives).
+    amplitude : float, optional
+        Scale of the step (the model's DC gain is kept as is).
+    start : float, optional
+        Step time (s).
+
+    Examples
+    --------
+    The paper's eq. (36) as a reference model agrees with its closed form:
+
+    >>> import numpy as np
+    >>> from multirate import reference_model_trajectory, seek_trajectory
+    >>> tau = 1 / (2 * np.pi * 2800)
+    >>> ref = reference_model_trajectory(([1.0], np.poly([-1 / tau] * 4) * tau**4))
+    >>> t = np.linspace(0, 5e-4, 6)
+    >>> bool(np.allclose(ref.derivatives(t, 3), seek_trajectory(1.0, 2800).derivatives(t, 3),
+    ...                  rtol=1e-9, atol=1e-9 * 2800**3))
+    True
+    >>> ref.smoothness
+    3
+    """
+    if isinstance(model, tuple) and len(model) == 2:
+        plant = Plant.from_tf(model[0], model[1])
+    else:
+        plant = as_plant(model, "model")
+    plant.require_siso("model")
+    if np.any(plant.D):
+        raise ValueError(
+            "model must be strictly proper (zero feedthrough): a step through a "
+            f"feedthrough makes y* jump; got D = {fmt(plant.D)}"
+        )
+    return ReferenceModelTrajectory(
+        plant.A,
+        plant.B[:, 0],
+        plant.C[0],
+        check_scalar("amplitude", amplitude),
+        check_scalar("start", start, unit="s"),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SampledTrajectory(Trajectory):
+    """Interpolating spline of odd degree through samples; see :func:`sampled_trajectory`."""
+
+    spline: BSpline
+    t_first: float
+    t_last: float
+    start: float
+    smoothness: int
+
+    def derivatives(self, t: ArrayLike, order: int) -> NDArray[np.float64]:
+        order = check_integer("order", order, minimum=0)
+        tt = _times(t)
+        inside = (tt >= self.t_first) & (tt <= self.t_last)
+        tc = np.clip(tt, self.t_first, self.t_last)
+        out = np.empty((order + 1, tt.size))
+        for k in range(order + 1):
+            if k > self.spline.k:
+                out[k] = 0.0
+                continue
+            vals = self.spline(tc, nu=k) if k else self.spline(tc)
+            out[k] = vals if k == 0 else np.where(inside, vals, 0.0)
+        return out
+
+
+def sampled_trajectory(t: ArrayLike, y: ArrayLike, *, degree: int = 5) -> SampledTrajectory:
+    """A trajectory through samples ``(t_i, y_i)``, by an interpolating spline.
+
+    Parameters
+    ----------
+    t : array_like, shape (P,)
+        Strictly increasing sample times (s).
+    y : array_like, shape (P,)
+        Desired output at those times. The trajectory is at rest before ``t[0]``
+        and after ``t[-1]``; the spline's first ``(degree - 1) / 2`` derivatives are
+        clamped to zero at both ends so that it joins the rest smoothly.
+    degree : {3, 5, 7}, optional
+        Spline degree (default quintic).
+
+    Returns
+    -------
+    SampledTrajectory
+        ``smoothness = (degree - 1) / 2`` (the clamped junctions with rest limit it;
+        inside the samples the spline has ``degree - 1`` continuous derivatives).
+
+    Notes
+    -----
+    Accuracy: for samples of a smooth function at spacing ``h``, the k-th derivative
+    of a degree-``p`` interpolating spline has error ``O(h^{p+1-k})``. Sampling the
+    paper's 1-trk seek at ``h = tau_r / 20`` with the quintic default gives about
+    1e-6 trk in position and 1e-4 relative in velocity (measured in the tests).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from multirate import sampled_trajectory
+    >>> t = np.linspace(0, 1, 11)
+    >>> traj = sampled_trajectory(t, 3 * t**2 - 2 * t**3)   # a smooth 0 -> 1 step
+    >>> float(traj([0.5])[0])
+    0.5
+    >>> traj.smoothness
+    2
+    """
+    deg = check_integer("degree", degree, minimum=1)
+    if deg not in (3, 5, 7):
+        raise ValueError(f"degree must be 3, 5 or 7 (odd, for clamped ends); got {deg}")
+    tt = as_vector("t", t)
+    yy = as_vector("y", y, size=tt.size)
+    if tt.size < deg + 1:
+        raise ValueError(f"a degree-{deg} spline needs at least {deg + 1} samples; got {tt.size}")
+    if np.any(np.diff(tt) <= 0):
+        raise ValueError(f"t must be strictly increasing; got {fmt(tt)}")
+    m = (deg - 1) // 2
+    bc = [(k, 0.0) for k in range(1, m + 1)]
+    spline = make_interp_spline(tt, yy, k=deg, bc_type=(bc, bc))
+    return SampledTrajectory(spline, float(tt[0]), float(tt[-1]), float(tt[0]), m)
+
+
+def desired_state(plant: Any, trajectory: Trajectory, t: ArrayLike) -> NDArray[np.float64]:
+    """Desired plant state ``x*(t) = O^{-1} [y*, y*', ..., y*^(n-1)]``.
+
+    Parameters
+    ----------
+    plant : Plant or python-control system
+        SISO plant of order ``n`` whose output has relative degree ``n`` (no finite
+        zeros, zero feedthrough): then ``y^(k) = C A^k x`` for k < n and the
+        observability matrix ``O`` maps the state to the output derivatives.
+    trajectory : Trajectory
+        Must have ``smoothness >= n - 1``.
+    t : array_like, shape (P,)
+        Instants (s).
+
+    Returns
+    -------
+    ndarray, shape (P, n)
+
+    Raises
+    ------
+    ValueError
+        If the relative degree is below ``n`` (the desired state is then not fixed
+        by ``y*`` alone), or the trajectory is not smooth enough.
+
+    Examples
+    --------
+    For the HDD model in ``[position, velocity]`` coordinates, ``x* = [y*, y*']``:
+
+    >>> from multirate import desired_state, hdd, seek_trajectory
+    >>> traj = seek_trajectory(1.0, 2800.0)
+    >>> x = desired_state(hdd.nominal_plant(), traj, [1e-4])
+    >>> bool(abs(x[0, 1] - traj.derivatives([1e-4], 1)[1, 0]) < 1e-9)
+    True
+    """
+    p = as_plant(plant).require_siso()
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(
+            f"trajectory must be a multirate Trajectory; got {type(trajectory).__name__}"
+        )
+    n = p.order
+    O = observability_for_output_derivatives(p)
+    if trajectory.smoothness < n - 1:
+        raise ValueError(
+            f"trajectory is not smooth enough for a plant of order {n}: its desired state "
+            f"[y*, ..., y*^({n - 1})] needs {n - 1} continuous derivatives, but the "
+            f"trajectory has {trajectory.smoothness}; use a smoother trajectory (e.g. a "
+            "reference model of relative degree >= n)"
+        )
+    Y = trajectory.derivatives(t, n - 1)  # (n, P)
+    return np.linalg.solve(O, Y).T
+
+
+def observability_for_output_derivatives(plant: Plant) -> NDArray[np.float64]:
+    """Observability matrix ``O``, after checking that ``y^(k) = C A^k x`` for k < n."""
+    n = plant.order
+    rows = [plant.C[0]]
+    for _ in range(n - 1):
+        rows.append(rows[-1] @ plant.A)
+    O = np.array(rows)
+    if np.any(plant.D):
+        raise ValueError(
+            "plant must have zero feedthrough D for perfect tracking of y* (the output "
+            f"would depend on the input directly); got D = {fmt(plant.D)}"
+        )
+    b = plant.B[:, 0]
+    scale = np.linalg.norm(O, axis=1) * np.linalg.norm(b)
+    markov = O @ b
+    leaks = np.flatnonzero(np.abs(markov[:-1]) > 1e-9 * scale[:-1])
+    if leaks.size:
+        r = int(leaks[0]) + 1
+        raise ValueError(
+            f"plant output has relative degree {r} < order {n} (finite zeros, e.g. a "
+            "resonance mode): the desired state is not determined by y* and its "
+            "derivatives. Design on a model whose output has relative degree n (the "
+            "rigid-body model for an HDD), or supply the desired state yourself"
+        )
+    if abs(markov[-1]) <= 1e-12 * scale[-1] or np.linalg.cond(O) > 1e12:
+        raise ValueError(
+            f"plant is not observable from its output (cond(O) = {np.linalg.cond(O):.3g}): "
+            "the desired state is not determined by y*"
+        )
+    return O
