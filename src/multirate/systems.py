@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import Any
 
@@ -129,7 +130,7 @@ def as_discrete(value: Any, name: str, *, dt: float) -> DiscreteSystem:
     """
     if isinstance(value, DiscreteSystem):
         sys = value
-    elif np.isscalar(value) or isinstance(value, np.ndarray | list):
+    elif isinstance(value, numbers.Real | np.ndarray | list) and not isinstance(value, bool):
         D = as_matrix(name, value)
         return DiscreteSystem(
             np.zeros((0, 0)), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D, dt

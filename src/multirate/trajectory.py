@@ -285,8 +285,10 @@ def sampled_trajectory(t: ArrayLike, y: ArrayLike, *, degree: int = 5) -> Sample
     -----
     Accuracy: for samples of a smooth function at spacing ``h``, the k-th derivative
     of a degree-``p`` interpolating spline has error ``O(h^{p+1-k})``. Sampling the
-    paper's 1-trk seek at ``h = tau_r / 20`` with the quintic default gives about
-    1e-6 trk in position and 1e-4 relative in velocity (measured in the tests).
+    paper's 1-trk seek (eq. 36, f_r = 2.8 kHz) at ``h = tau_r / 20`` with the quintic
+    default gives a maximum error of 1.2e-11 trk in position, 3e-9 (relative to the
+    peak) in velocity and 6e-7 in acceleration; halving ``h`` divides them by about
+    60, 30 and 16 (measured in the tests).
 
     Examples
     --------
