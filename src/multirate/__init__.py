@@ -5,13 +5,14 @@ perfect disturbance rejection (PDR), their single-rate baselines, an exact hybri
 simulator and the paper's hard-disk-drive study.
 """
 
-from . import hdd
+from . import hdd, signals
 from ._validation import SingularDesignError
 from .discretize import held_input_gains, zoh_blocks
 from .lifting import LiftedPlant, lift
 from .plant import Plant
 from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
 from .response import OpenLoopResponse, open_loop_response
+from .simulate import Actuator, Disturbances, Feedforward, SimulationResult, simulate
 from .systems import DiscreteSystem
 from .timing import FrameTiming
 from .trajectory import (
@@ -26,7 +27,10 @@ from .trajectory import (
 )
 
 __all__ = [
+    "Actuator",
     "DiscreteSystem",
+    "Disturbances",
+    "Feedforward",
     "FrameTiming",
     "LiftedPlant",
     "OpenLoopResponse",
@@ -36,6 +40,7 @@ __all__ = [
     "ReferenceModelTrajectory",
     "SampledTrajectory",
     "SeekTrajectory",
+    "SimulationResult",
     "SingularDesignError",
     "Trajectory",
     "design_ptc",
@@ -47,6 +52,8 @@ __all__ = [
     "reference_model_trajectory",
     "sampled_trajectory",
     "seek_trajectory",
+    "signals",
+    "simulate",
     "zoh_blocks",
 ]
 

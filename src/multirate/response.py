@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._validation import as_vector, check_integer, check_scalar, fmt, readonly
 from .lifting import LiftedPlant
 
-__all__ = ["OpenLoopResponse", "fine_offsets", "open_loop_response", "propagate"]
+__all__ = ["OpenLoopResponse", "fine_offsets", "open_loop_response", "propagate", "recurse"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,15 +72,75 @@ def propagate(
 
     Returns the states ``z[0..F-1]`` (shape (..., F, n_z)) and ``z[F]``.
     """
-    F = u.shape[-2]
-    zs = np.empty((*u.shape[:-2], F, frame_A.shape[0]))
-    z = np.broadcast_to(z0, (*u.shape[:-2], frame_A.shape[0])).copy()
-    At, Bt = frame_A.T, frame_B.T
-    ub = u @ Bt  # the input part of every step at once
-    for i in range(F):
-        zs[..., i, :] = z
-        z = z @ At + ub[..., i, :]
-    return zs, z
+    return recurse(frame_A, z0, u @ frame_B.T)
+
+
+_CHUNK = 32
+
+
+def recurse(
+    A: NDArray[np.float64], w0: NDArray[np.float64], b: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Linear recursion ``w[i+1] = A w[i] + b[i]`` with batch dimensions leading ``b``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (q, q)
+    w0 : ndarray, shape (..., q)
+    b : ndarray, shape (..., F, q)
+
+    Returns
+    -------
+    w : ndarray, shape (..., F, q)
+        ``w[0..F-1]``.
+    w_end : ndarray, shape (..., q)
+        ``w[F]``.
+
+    Notes
+    -----
+    Long runs are cut into chunks of ``L`` steps. Within a chunk,
+    ``w[c L + k] = A^k w[c L] + sum_{l<k} A^{k-1-l} b[c L + l]``; the forced part of
+    every chunk is one matrix product with a block-Toeplitz matrix of powers of
+    ``A``, so only the chunk starts need a Python-level recursion (``F / L``
+    steps). The result equals the step-by-step recursion up to rounding.
+    """
+    q = A.shape[0]
+    batch = b.shape[:-2]
+    F = b.shape[-2]
+    w0 = np.broadcast_to(w0, (*batch, q))
+    if F < 4 * _CHUNK:
+        w = np.empty((*batch, F, q))
+        x = np.array(w0, dtype=float)
+        At = A.T
+        for i in range(F):
+            w[..., i, :] = x
+            x = x @ At + b[..., i, :]
+        return w, x
+    L = _CHUNK
+    C = -(-F // L)
+    pad = C * L - F
+    bb = np.concatenate([b, np.zeros((*batch, pad, q))], axis=-2) if pad else b
+    bb = bb.reshape(*batch, C, L * q)
+    powers = np.empty((L + 1, q, q))
+    powers[0] = np.eye(q)
+    for k in range(1, L + 1):
+        powers[k] = A @ powers[k - 1]
+    # Toeplitz[k, :, l, :] = A^{k-1-l} for l < k: the forced response at step k of a chunk
+    toeplitz = np.zeros((L + 1, q, L, q))
+    for k in range(1, L + 1):
+        for l in range(k):
+            toeplitz[k, :, l, :] = powers[k - 1 - l]
+    forced = bb @ toeplitz.reshape((L + 1) * q, L * q).T  # (..., C, (L+1) q)
+    forced = forced.reshape(*batch, C, L + 1, q)
+    starts = np.empty((*batch, C + 1, q))
+    starts[..., 0, :] = w0
+    AL = powers[L].T
+    for c in range(C):
+        starts[..., c + 1, :] = starts[..., c, :] @ AL + forced[..., c, L, :]
+    free = np.einsum("...ci,kji->...ckj", starts[..., :C, :], powers[:L])
+    w = (free + forced[..., :L, :]).reshape(*batch, C * L, q)[..., :F, :]
+    w_end = w[..., F - 1, :] @ A.T + b[..., F - 1, :]
+    return w, w_end
 
 
 def open_loop_response(
