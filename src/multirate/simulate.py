@@ -21,11 +21,19 @@ from .lifting import LiftedPlant, lift
 from .plant import Plant, as_plant
 from .response import fine_offsets, recurse
 from .signals import Signal
-from .systems import as_discrete
+from .systems import DiscreteSystem, as_discrete
 from .timing import FrameTiming, _ensure_timing
 from .trajectory import Trajectory
 
-__all__ = ["Actuator", "Disturbances", "Feedforward", "SimulationResult", "simulate"]
+__all__ = [
+    "Actuator",
+    "Disturbances",
+    "Feedforward",
+    "SimulationResult",
+    "closed_loop_matrix",
+    "frame_feedback",
+    "simulate",
+]
 
 SignalLike = Signal | Callable[[NDArray[np.float64]], ArrayLike]
 
@@ -137,8 +145,10 @@ class SimulationResult:
         True plant output ``y(t_i)`` (the plant must be strictly proper).
     y_meas : ndarray, shape (..., F)
         What the controller sees: ``y - d_y + noise``.
+    pe : ndarray, shape (..., F)
+        Head position relative to the track, ``y - d_y``, at the samples (noise-free).
     e : ndarray, shape (..., F)
-        Tracking error ``y* - (y - d_y)`` at the samples (``y* = 0`` without reference).
+        Tracking error ``y* - pe`` at the samples (``y* = 0`` without reference).
     u : ndarray, shape (..., F, N)
         Plant input as applied (after the actuator), issued at ``t_u``.
     t_u : ndarray, shape (F, N)
@@ -149,6 +159,8 @@ class SimulationResult:
         Fine-grid instants (empty if ``fine=None``).
     y_fine : ndarray, shape (..., P)
         Exact plant output on the fine grid.
+    pe_fine : ndarray, shape (..., P)
+        Exact ``y - d_y`` on the fine grid.
     e_fine : ndarray, shape (..., P)
         Exact tracking error on the fine grid.
     x_fine : ndarray, shape (..., P, n)
@@ -158,12 +170,14 @@ class SimulationResult:
     t: NDArray[np.float64]
     y: NDArray[np.float64]
     y_meas: NDArray[np.float64]
+    pe: NDArray[np.float64]
     e: NDArray[np.float64]
     u: NDArray[np.float64]
     t_u: NDArray[np.float64]
     x: NDArray[np.float64]
     t_fine: NDArray[np.float64]
     y_fine: NDArray[np.float64]
+    pe_fine: NDArray[np.float64]
     e_fine: NDArray[np.float64]
     x_fine: NDArray[np.float64]
 
@@ -435,16 +449,7 @@ def simulate(
         z0[..., n : n + gen.order] = gen.state(t0)
 
     # ---------------------------------------------------------- controller
-    if feedback is not None:
-        K = as_discrete(feedback, "feedback", dt=T)
-        if K.n_inputs != 1 or K.n_outputs not in (1, N):
-            raise ValueError(
-                f"feedback must have 1 input (the measured output) and 1 or N = {N} outputs; got "
-                f"{K.n_inputs} inputs and {K.n_outputs} outputs"
-            )
-    else:
-        K = as_discrete(0.0, "feedback", dt=T)
-    S = np.ones((N, 1)) if K.n_outputs == 1 else np.eye(N)
+    K, S = frame_feedback(feedback, T, N)
     SC, SD = S @ K.C, S @ K.D  # (N, q), (N, 1)
     q = K.order
 
@@ -458,12 +463,8 @@ def simulate(
 
     if act.is_linear:
         # closed loop w = [z; q]: one linear recursion driven by known signals
+        A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
         nw = n_z + q
-        A_cl = np.zeros((*Phi.shape[:-2], nw, nw))
-        A_cl[..., :n_z, :n_z] = Phi + Gam @ SD @ H[..., None, :]
-        A_cl[..., :n_z, n_z:] = Gam @ SC
-        A_cl[..., n_z:, :n_z] = K.B @ H[..., None, :]
-        A_cl[..., n_z:, n_z:] = K.A
         b = np.zeros((*batch, F, nw))
         b[..., :n_z] = np.einsum("...ij,...fj->...fi", Gam, u_bar)
         if dU is not None:
@@ -496,7 +497,8 @@ def simulate(
 
     y_meas = y - dy + (0.0 if noise is None else noise)
     y_ref = np.zeros(F) if reference is None else _eval_signal(reference, t, "reference")
-    e = y_ref - (y - dy)
+    pe = y - dy
+    e = y_ref - pe
 
     # ---------------------------------------------------------- fine grid
     if fine is None:
@@ -504,6 +506,7 @@ def simulate(
         t_fine = np.zeros(0)
         x_fine = np.zeros((*batch, 0, n))
         y_fine = np.zeros((*batch, 0))
+        pe_fine = np.zeros((*batch, 0))
         e_fine = np.zeros((*batch, 0))
     else:
         s = fine_offsets(L0, fine)
@@ -529,21 +532,64 @@ def simulate(
             0.0 if dist.output is None else _eval_signal(dist.output, t_fine, "output disturbance")
         )
         yrf = 0.0 if reference is None else _eval_signal(reference, t_fine, "reference")
-        e_fine = yrf - (y_fine - dyf)
+        pe_fine = y_fine - dyf
+        e_fine = yrf - pe_fine
 
     return SimulationResult(
         t=readonly(t),
         y=readonly(y),
         y_meas=readonly(y_meas),
+        pe=readonly(pe),
         e=readonly(e),
         u=readonly(U),
         t_u=readonly(t[:, None] + mu[None, :-1] * T),
         x=readonly(zs[..., :n]),
         t_fine=readonly(t_fine),
         y_fine=readonly(y_fine),
+        pe_fine=readonly(pe_fine),
         e_fine=readonly(e_fine),
         x_fine=readonly(x_fine),
     )
+
+
+def frame_feedback(
+    feedback: Any, period: float, N: int
+) -> tuple[DiscreteSystem, NDArray[np.float64]]:
+    """The feedback as a frame-rate system and its output map ``S`` onto the N inputs.
+
+    A one-output (single-rate) controller drives all inputs: ``S = ones((N, 1))``.
+    ``None`` is no feedback (a zero gain).
+    """
+    if feedback is None:
+        return as_discrete(0.0, "feedback", dt=period), np.ones((N, 1))
+    K = as_discrete(feedback, "feedback", dt=period)
+    if K.n_inputs != 1 or K.n_outputs not in (1, N):
+        raise ValueError(
+            f"feedback must have 1 input (the measured output) and 1 or N = {N} outputs; got "
+            f"{K.n_inputs} inputs and {K.n_outputs} outputs"
+        )
+    return K, (np.ones((N, 1)) if K.n_outputs == 1 else np.eye(N))
+
+
+def closed_loop_matrix(
+    Phi: NDArray[np.float64],
+    Gam: NDArray[np.float64],
+    H: NDArray[np.float64],
+    K: DiscreteSystem,
+    S: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """State matrix of the frame-rate loop ``u = S (C_K q + D_K y)`` around ``(Phi, Gam, H)``.
+
+    The state is ``[z; q]`` (plant frame state, controller state); leading batch
+    dimensions of ``Phi``, ``Gam`` and ``H`` are kept.
+    """
+    n_z, q = Phi.shape[-1], K.order
+    A_cl = np.zeros((*Phi.shape[:-2], n_z + q, n_z + q))
+    A_cl[..., :n_z, :n_z] = Phi + Gam @ (S @ K.D) @ H[..., None, :]
+    A_cl[..., :n_z, n_z:] = Gam @ (S @ K.C)
+    A_cl[..., n_z:, :n_z] = K.B @ H[..., None, :]
+    A_cl[..., n_z:, n_z:] = K.A
+    return A_cl
 
 
 def _step_batched(
