@@ -5,7 +5,7 @@ perfect disturbance rejection (PDR), their single-rate baselines, an exact hybri
 simulator and the paper's hard-disk-drive study.
 """
 
-from . import hdd, signals
+from . import analysis, hdd, signals
 from ._validation import SingularDesignError
 from .discretize import held_input_gains, zoh_blocks
 from .lifting import LiftedPlant, lift
@@ -43,6 +43,7 @@ __all__ = [
     "SimulationResult",
     "SingularDesignError",
     "Trajectory",
+    "analysis",
     "design_ptc",
     "desired_state",
     "hdd",

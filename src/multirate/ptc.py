@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
@@ -230,6 +230,64 @@ class PerfectTrackingController:
             preview=int(max(0, -first)),
             initial_state=readonly(z0),
         )
+
+    # -------------------------------------------------------- command response
+    def command_response(
+        self, freq_hz: ArrayLike, *, at: Literal["samples", "evaluation"] = "samples"
+    ) -> NDArray[np.complex128]:
+        """Frame-rate command response ``y / y*`` of the nominal loop (Fig. 9), exact.
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies (Hz), ``0 < f <= 1 / (2 T_f)``.
+        at : {"samples", "evaluation"}
+            ``"samples"``: the sampled output ``y(i T_f)`` against ``y*(i T_f)``, what
+            the drive sees. ``"evaluation"``: the output at the plant-side frame
+            instants ``i T_f + tau`` (where ``nu_M = 1`` makes the state exact) against
+            ``y*`` there; this is identically 1.
+
+        Returns
+        -------
+        ndarray, shape (len(freq_hz),)
+            Complex ratio in steady state for ``y*(t) = e^{j w t}``.
+
+        Notes
+        -----
+        With ``y* = e^{j w t}`` the desired state is ``X e^{j w t}``,
+        ``X = O^{-1} [1, j w, ..., (j w)^{n-1}]``, the feedforward is ``U e^{j w i T_f}``
+        with ``U = F X e^{j w tau} + K R`` and the frame-rate plant state is
+        ``Z = (e^{j w T_f} I - A_frame)^{-1} B_frame U``. Without delay, or when the
+        delay puts the samples on evaluation instants, both views agree (ratio 1).
+        With the HDD's delay the samples fall between evaluation instants, so the
+        sampled ratio departs slightly from 1 at high frequency: that is the
+        inter-sample error seen through the sampler, not a modelling error.
+        """
+        from ._validation import as_vector
+        from .trajectory import observability_for_output_derivatives
+
+        if at not in ("samples", "evaluation"):
+            raise ValueError(f"at must be 'samples' or 'evaluation'; got {at!r}")
+        L = self.lifted
+        f = as_vector("freq_hz", freq_hz)
+        T, tau, n = L.period, L.delay, L.n
+        if np.any(f <= 0) or np.any(f > 0.5 / T * (1 + 1e-12)):
+            raise ValueError(
+                f"freq_hz must be in (0, 1 / (2 T_f)] = (0, {0.5 / T:.6g}] Hz; got {f}"
+            )
+        O = observability_for_output_derivatives(L.plant)
+        out = np.empty(f.size, dtype=complex)
+        for i, fi in enumerate(f):
+            jw = 2j * np.pi * fi
+            X = np.linalg.solve(O.astype(complex), jw ** np.arange(n))
+            R = np.concatenate([X * np.exp(jw * (tau + nu * T)) for nu in L.timing.nu])
+            U = self.F @ X * np.exp(jw * tau) + self.K @ R
+            Z = np.linalg.solve(np.exp(jw * T) * np.eye(L.n_z) - L.frame_A, L.frame_B @ U)
+            if at == "samples":
+                out[i] = L.frame_C[0] @ Z + L.frame_D[0] @ U
+            else:
+                out[i] = (L.C[0] @ L.E @ Z) * np.exp(-jw * tau)
+        return out
 
     def __repr__(self) -> str:
         L = self.lifted
