@@ -12,7 +12,7 @@ from .lifting import LiftedPlant, lift
 from .plant import Plant
 from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
 from .response import OpenLoopResponse, open_loop_response
-from .simulate import Actuator, Disturbances, Feedforward, SimulationResult, simulate
+from .simulation import Actuator, Disturbances, Feedforward, SimulationResult, simulate
 from .systems import DiscreteSystem
 from .timing import FrameTiming
 from .trajectory import (

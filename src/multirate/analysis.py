@@ -16,7 +16,7 @@ from ._validation import as_vector, check_integer, check_scalar, readonly
 from .lifting import lift
 from .plant import as_plant
 from .response import fine_offsets
-from .simulate import SimulationResult, closed_loop_matrix, frame_feedback
+from .simulation import SimulationResult, closed_loop_matrix, frame_feedback
 from .timing import FrameTiming, _ensure_timing
 
 __all__ = [

@@ -9,13 +9,14 @@ actuator with optional saturation and DAC quantization.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import check_integer, check_scalar, fmt, readonly
+from ._validation import check_integer, check_scalar, fmt
 from .discretize import held_input_gains
 from .lifting import LiftedPlant, lift
 from .plant import Plant, as_plant
@@ -36,6 +37,9 @@ __all__ = [
 ]
 
 SignalLike = Signal | Callable[[NDArray[np.float64]], ArrayLike]
+
+# frames x runs handled per fine-grid GEMM: keeps temporaries small and cache friendly
+_BLOCK_ROWS = 8192
 
 
 @dataclass(frozen=True, eq=False)
@@ -160,11 +164,12 @@ class SimulationResult:
     y_fine : ndarray, shape (..., P)
         Exact plant output on the fine grid.
     pe_fine : ndarray, shape (..., P)
-        Exact ``y - d_y`` on the fine grid.
+        Exact ``y - d_y`` on the fine grid (computed on first access).
     e_fine : ndarray, shape (..., P)
-        Exact tracking error on the fine grid.
+        Exact tracking error on the fine grid (computed on first access).
     x_fine : ndarray, shape (..., P, n)
-        Exact plant state on the fine grid.
+        Exact plant state on the fine grid, computed on first access (it is the
+        largest array; Monte Carlo runs that need only outputs never build it).
     """
 
     t: NDArray[np.float64]
@@ -177,9 +182,33 @@ class SimulationResult:
     x: NDArray[np.float64]
     t_fine: NDArray[np.float64]
     y_fine: NDArray[np.float64]
-    pe_fine: NDArray[np.float64]
-    e_fine: NDArray[np.float64]
-    x_fine: NDArray[np.float64]
+    _dy_fine: NDArray[np.float64] = field(repr=False, default=None)  # type: ignore[assignment]
+    _ref_fine: NDArray[np.float64] = field(repr=False, default=None)  # type: ignore[assignment]
+    _fine_vectors: NDArray[np.float64] = field(repr=False, default=None)  # type: ignore[assignment]
+    _fine_map: NDArray[np.float64] = field(repr=False, default=None)  # type: ignore[assignment]
+
+    @cached_property
+    def pe_fine(self) -> NDArray[np.float64]:
+        """``y - d_y`` on the fine grid, shape (..., P)."""
+        if self._dy_fine is None:
+            return self.y_fine
+        return _frozen(self.y_fine - self._dy_fine)
+
+    @cached_property
+    def e_fine(self) -> NDArray[np.float64]:
+        """Tracking error ``y* - (y - d_y)`` on the fine grid, shape (..., P)."""
+        ref = 0.0 if self._ref_fine is None else self._ref_fine
+        return _frozen(ref - self.pe_fine)
+
+    @cached_property
+    def x_fine(self) -> NDArray[np.float64]:
+        """Plant state on the fine grid, shape (..., P, n)."""
+        v, fmap = self._fine_vectors, self._fine_map
+        n = self.x.shape[-1]
+        batch = self.y.shape[:-1]
+        if v is None:
+            return _frozen(np.zeros((*batch, 0, n)))
+        return _frozen((v @ fmap).reshape(*batch, self.t_fine.size, n))
 
     @property
     def runs(self) -> int | None:
@@ -466,9 +495,9 @@ def simulate(
         A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
         nw = n_z + q
         b = np.zeros((*batch, F, nw))
-        b[..., :n_z] = np.einsum("...ij,...fj->...fi", Gam, u_bar)
+        b[..., :n_z] = u_bar @ np.swapaxes(Gam, -1, -2)
         if dU is not None:
-            b[..., :n_z] += np.einsum("...ij,...fj->...fi", Gd_full, dU)
+            b[..., :n_z] += dU @ np.swapaxes(Gd_full, -1, -2)
         b[..., n_z:] = m_bar[..., None] * K.B[:, 0]
         w0 = np.concatenate([z0, np.zeros((*batch, q))], axis=-1)
         if stack:
@@ -476,7 +505,7 @@ def simulate(
         else:
             w, _ = recurse(A_cl, w0, b)
         zs, qs = w[..., :n_z], w[..., n_z:]
-        y = np.einsum("...j,...fj->...f", H, zs)
+        y = (zs @ H[..., None])[..., 0]
         U = u_bar + y[..., None] * SD[:, 0] + qs @ SC.T
     else:
         zs = np.empty((*batch, F, n_z))
@@ -501,19 +530,17 @@ def simulate(
     e = y_ref - pe
 
     # ---------------------------------------------------------- fine grid
+    fine_vectors = fine_map = dy_fine = ref_fine = None
     if fine is None:
-        P = 0
         t_fine = np.zeros(0)
-        x_fine = np.zeros((*batch, 0, n))
         y_fine = np.zeros((*batch, 0))
-        pe_fine = np.zeros((*batch, 0))
-        e_fine = np.zeros((*batch, 0))
     else:
         s = fine_offsets(L0, fine)
-        P = F * s.size
+        Kf = s.size
+        # x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]: one matrix for all offsets, so the
+        # fine grid of every frame and run is a single matrix product
         psi = per_plant(lambda L: L.state_map(s)[:, :n, :])  # (..., K, n, n_z + N)
-        v = np.concatenate([zs, U], axis=-1)  # (..., F, n_z + N)
-        x_fine = np.einsum("...kab,...fb->...fka", psi, v)
+        parts = [zs, U]
         if dU is not None:
             gd = per_plant(
                 lambda L: held_input_gains(
@@ -524,32 +551,59 @@ def simulate(
                     np.column_stack([np.zeros_like(s), s]),
                 )[:, :n, :]
             )
-            x_fine = x_fine + np.einsum("...kaj,...fj->...fka", gd, dU)
-        x_fine = x_fine.reshape(*batch, P, n)
-        y_fine = x_fine @ plants[0].C[0]
+            psi = np.concatenate([psi, gd], axis=-1)
+            parts.append(dU)
+        fine_vectors = np.concatenate(parts, axis=-1)  # (..., F, m)
+        fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], psi.shape[-1], Kf * n)
+        out_map = np.einsum("...kam,a->...mk", psi, plants[0].C[0])  # (..., m, K)
+        if stack:
+            y_fine = (fine_vectors @ out_map).reshape(*batch, F * Kf)
+        else:  # GEMMs over all frames, a block of runs at a time (bounded temporaries)
+            m = fine_vectors.shape[-1]
+            y_fine = np.empty((*batch, F * Kf))
+            flat_v = fine_vectors.reshape(-1, F, m)
+            flat_y = y_fine.reshape(-1, F, Kf)
+            block = max(1, _BLOCK_ROWS // F)
+            for r0 in range(0, flat_v.shape[0], block):
+                r1 = min(r0 + block, flat_v.shape[0])
+                np.matmul(
+                    flat_v[r0:r1].reshape(-1, m),
+                    out_map,
+                    out=flat_y[r0:r1].reshape(-1, Kf),
+                )
         t_fine = (t[:, None] + s[None, :]).reshape(-1)
-        dyf = (
-            0.0 if dist.output is None else _eval_signal(dist.output, t_fine, "output disturbance")
-        )
-        yrf = 0.0 if reference is None else _eval_signal(reference, t_fine, "reference")
-        pe_fine = y_fine - dyf
-        e_fine = yrf - pe_fine
+        if dist.output is not None:
+            dy_fine = _frozen(_eval_signal(dist.output, t_fine, "output"))
+        if reference is not None:
+            ref_fine = _frozen(_eval_signal(reference, t_fine, "reference"))
 
     return SimulationResult(
-        t=readonly(t),
-        y=readonly(y),
-        y_meas=readonly(y_meas),
-        pe=readonly(pe),
-        e=readonly(e),
-        u=readonly(U),
-        t_u=readonly(t[:, None] + mu[None, :-1] * T),
-        x=readonly(zs[..., :n]),
-        t_fine=readonly(t_fine),
-        y_fine=readonly(y_fine),
-        pe_fine=readonly(pe_fine),
-        e_fine=readonly(e_fine),
-        x_fine=readonly(x_fine),
+        t=_frozen(t),
+        y=_frozen(y),
+        y_meas=_frozen(y_meas),
+        pe=_frozen(pe),
+        e=_frozen(e),
+        u=_frozen(U),
+        t_u=_frozen(t[:, None] + mu[None, :-1] * T),
+        x=_frozen(zs[..., :n]),
+        t_fine=_frozen(t_fine),
+        y_fine=_frozen(y_fine),
+        _dy_fine=dy_fine,
+        _ref_fine=ref_fine,
+        _fine_vectors=fine_vectors,
+        _fine_map=fine_map,
     )
+
+
+def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Mark an array the simulator created itself as read-only, without a copy.
+
+    Views of the simulator's own work buffers are frozen in place; the buffers are
+    not reachable from the result except through ``.base``.
+    """
+    arr = np.asarray(arr)
+    arr.setflags(write=False)
+    return arr
 
 
 def frame_feedback(

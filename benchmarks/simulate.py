@@ -1,0 +1,155 @@
+"""Speed of multirate.simulate against a straightforward per-step NumPy loop.
+
+Run by hand (not in CI):  python benchmarks/simulate.py [--quick]
+
+The case is the paper's HDD seek loop: the true plant with its 2.7 kHz resonance and
+76.7 us delay, PTC feedforward (N = 4), a single-rate lead feedback, measurement
+noise, 20 fine points per input interval. Both implementations do the same exact
+propagation (the same lifted matrices and fine-grid state maps); the baseline steps
+frame by frame and run by run in Python, as a hand-written simulation would. The
+script checks that both give the same signals, then prints `name: value` lines and
+ends with `speedup_batched_vs_loop: <ratio>`.
+
+Targets (issue 4): batched Monte Carlo >= 50x faster than the loop; 100,000 frames
+in < 1 s on one core; peak memory of the long run < 200 MB with frame-rate output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import tracemalloc
+
+import control
+import numpy as np
+
+import multirate as mr
+from multirate import hdd
+from multirate.response import fine_offsets
+from multirate.simulation import Disturbances
+
+FINE = 20
+T = hdd.SAMPLING_PERIOD
+
+
+def _setup(frames: int):
+    timing = hdd.timing()
+    ptc = mr.design_ptc(hdd.nominal_plant(), timing)
+    traj = mr.seek_trajectory(1.0, 2800.0)
+    ff = ptc.feedforward(traj, frames)
+    lead = control.tf([0.02, -0.018], [1, -0.3], T)
+    c2 = mr.DiscreteSystem.from_control(-lead)
+    return timing, ff, c2, traj
+
+
+def _loop(plant, timing, ff, c2, noise, fine):
+    """Per-step reference: one frame at a time, one run at a time."""
+    L = mr.lift(plant, timing)
+    n = plant.order
+    psi = L.state_map(fine_offsets(L, fine))[:, :n, :] if fine else None
+    R, F = noise.shape
+    y_all = np.empty((R, F))
+    yf_all = np.empty((R, F, psi.shape[0])) if fine else None
+    C = plant.C[0]
+    for r in range(R):
+        z = np.zeros(L.n_z)
+        q = np.zeros(c2.order)
+        for i in range(F):
+            y = L.frame_C[0] @ z
+            m = y + noise[r, i] - ff.y0[i]
+            v = c2.C @ q + c2.D[:, 0] * m
+            u = ff.u0[i] + v[0]
+            q = c2.A @ q + c2.B[:, 0] * m
+            if fine:
+                yf_all[r, i] = (psi @ np.concatenate([z, u])) @ C
+            y_all[r, i] = y
+            z = L.frame_A @ z + L.frame_B @ u
+    return y_all, yf_all
+
+
+def _timeit(fn, repeat=5):
+    """Best of ``repeat`` calls; the previous result is released before each call so that
+    every call reuses the memory of the last (a first touch of fresh memory costs the same
+    for both implementations and says nothing about them)."""
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        out = None
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller sizes for a smoke test")
+    args = ap.parse_args()
+    long_frames = 10_000 if args.quick else 100_000
+    seeks, seek_frames = (200, 40) if args.quick else (2000, 40)
+    plant = hdd.actual_plant()
+    rng = np.random.default_rng(0)
+    sigma = 0.01
+
+    # (a) one long run
+    timing, ff, c2, _ = _setup(long_frames)
+    noise_a = sigma * rng.standard_normal((1, ff.t.size))
+    dist_a = Disturbances(noise=noise_a[0])
+
+    def batched_a():
+        return mr.simulate(
+            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_a, fine=None
+        )
+
+    t_a, sim_a = _timeit(batched_a)
+    tracemalloc.start()
+    batched_a()
+    _, peak_a = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    t_loop_a, (y_loop_a, _) = _timeit(lambda: _loop(plant, timing, ff, c2, noise_a, 0), repeat=1)
+    err_a = float(np.max(np.abs(sim_a.y - y_loop_a[0])))
+    t_a_fine, _ = _timeit(
+        lambda: mr.simulate(
+            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_a, fine=FINE
+        ),
+        repeat=1,
+    )
+
+    # (b) Monte Carlo: many short seeks in one batch
+    timing, ff, c2, _ = _setup(seek_frames)
+    noise_b = sigma * rng.standard_normal((seeks, ff.t.size))
+    dist_b = Disturbances(noise=noise_b)
+
+    def batched_b():
+        return mr.simulate(
+            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_b, fine=FINE
+        )
+
+    t_b, sim_b = _timeit(batched_b)
+    t_loop_b, (y_loop_b, yf_loop_b) = _timeit(
+        lambda: _loop(plant, timing, ff, c2, noise_b, FINE), repeat=1
+    )
+    err_b = float(
+        max(
+            np.max(np.abs(sim_b.y - y_loop_b)),
+            np.max(np.abs(sim_b.y_fine - yf_loop_b.reshape(seeks, -1))),
+        )
+    )
+
+    print(f"frames_long_run: {long_frames}")
+    print(f"long_run_frame_rate_s: {t_a:.4f}")
+    print(f"long_run_with_fine_grid_s: {t_a_fine:.4f}")
+    print(f"long_run_loop_s: {t_loop_a:.4f}")
+    print(f"speedup_long_run_vs_loop: {t_loop_a / t_a:.1f}")
+    print(f"long_run_peak_memory_mb: {peak_a / 2**20:.1f}")
+    print(f"long_run_max_abs_difference_trk: {err_a:.3g}")
+    print(f"seeks_in_batch: {seeks}")
+    print(f"frames_per_seek: {sim_b.t.size}")
+    print(f"batched_monte_carlo_s: {t_b:.4f}")
+    print(f"loop_monte_carlo_s: {t_loop_b:.4f}")
+    print(f"monte_carlo_max_abs_difference_trk: {err_b:.3g}")
+    print(f"speedup_batched_vs_loop: {t_loop_b / t_b:.1f}")
+
+
+if __name__ == "__main__":
+    main()
