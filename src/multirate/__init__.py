@@ -5,10 +5,16 @@ perfect disturbance rejection (PDR), their single-rate baselines, an exact hybri
 simulator and the paper's hard-disk-drive study.
 """
 
-from . import analysis, hdd, signals
+from . import analysis, disturbance, hdd, signals
 from ._validation import SingularDesignError
 from .discretize import held_input_gains, zoh_blocks
 from .lifting import LiftedPlant, lift
+from .pdr import (
+    DisturbanceRejectionController,
+    MatchContinuous,
+    PlaceFramePoles,
+    design_pdr,
+)
 from .plant import Plant
 from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
 from .response import OpenLoopResponse, open_loop_response
@@ -29,13 +35,16 @@ from .trajectory import (
 __all__ = [
     "Actuator",
     "DiscreteSystem",
+    "DisturbanceRejectionController",
     "Disturbances",
     "Feedforward",
     "FrameTiming",
     "LiftedPlant",
+    "MatchContinuous",
     "OpenLoopResponse",
     "PTCFeedforward",
     "PerfectTrackingController",
+    "PlaceFramePoles",
     "Plant",
     "ReferenceModelTrajectory",
     "SampledTrajectory",
@@ -44,8 +53,10 @@ __all__ = [
     "SingularDesignError",
     "Trajectory",
     "analysis",
+    "design_pdr",
     "design_ptc",
     "desired_state",
+    "disturbance",
     "hdd",
     "held_input_gains",
     "lift",

@@ -258,13 +258,27 @@ def _loop(plant: Any, timing: FrameTiming, feedback: Any) -> tuple[Any, Any, Any
     return L, K, S, t_
 
 
+def _runout_loop(L: Any, K: Any, S: NDArray[np.float64]) -> tuple[Any, Any, Any]:
+    """Frame-rate closed loop driven by runout ``d``: ``w[i+1] = A_cl w + b d``.
+
+    The measurement is ``y - d``; ``pe = H_w w - d`` is the position error.
+    """
+    H = L.frame_C[0]
+    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, H, K, S)
+    b = np.concatenate([-(L.frame_B @ (S @ K.D)[:, 0]), -K.B[:, 0]])
+    H_w = np.concatenate([H, np.zeros(K.order)])
+    return A_cl, b, H_w
+
+
 @dataclass(frozen=True)
 class LoopResponse:
     """Frequency responses of a frame-rate loop at the plant output (Fig. 11a).
 
     ``open_loop`` is ``L = -P[z] C2[z]`` (standard negative-feedback sign), the
-    sensitivity ``S = (1 - P C2)^{-1} = 1 / (1 + L)`` (the paper's ``S[z]``) and
-    ``T = 1 - S``, each at ``z = exp(j 2 pi f T_f)``.
+    sensitivity ``S = (1 - P C2)^{-1} = 1 / (1 + L)`` (the paper's ``S[z]``: from
+    runout to position error) and ``T = 1 - S``, each at ``z = exp(j 2 pi f T_f)``.
+    ``S`` is computed from the closed-loop realization, so it is accurate at the
+    internal-model frequencies (``L`` is infinite there).
     """
 
     freq_hz: NDArray[np.float64]
@@ -294,9 +308,14 @@ def loop_response(
     from .systems import DiscreteSystem
 
     P = DiscreteSystem(L.frame_A, L.frame_B, L.frame_C, L.frame_D, t_.period).frequency_response(f)
-    C2 = K.frequency_response(f)  # (F, outputs, 1)
-    loop = -np.einsum("fij,jk,fkl->f", P, S, C2)
-    sens = 1.0 / (1.0 + loop)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        loop = -np.einsum("fij,jk,fkl->f", P, S, K.frequency_response(f))
+    # S from the closed-loop realization: finite and exact at the internal-model
+    # frequencies, where L itself is infinite
+    A_cl, b, H_w = _runout_loop(L, K, S)
+    zs = np.exp(2j * np.pi * f * t_.period)
+    eye = np.eye(A_cl.shape[0])
+    sens = np.array([1.0 - H_w @ np.linalg.solve(z * eye - A_cl, b) for z in zs])
     return LoopResponse(readonly(f), readonly(loop), readonly(sens), readonly(1.0 - sens))
 
 
@@ -310,7 +329,10 @@ class LoopMargins:
         Gain (0 dB) crossover frequency.
     phase_margin_deg : float
     gain_margin_db : float
-        ``inf`` when the phase never crosses -180 deg.
+        How much the loop gain may grow: the smallest ``-20 log10 |L|`` at a -180 deg
+        crossing where ``|L| < 1`` (``inf`` if there is none). The gain-reduction
+        margins of conditionally stable loops (type 2 and higher, such as a double
+        integrator with integral action) are not reported.
     phase_crossover_hz : float
     stable : bool
         All closed-loop frame-rate poles strictly inside the unit circle.
@@ -366,7 +388,7 @@ def loop_margins(plant: Any, timing: FrameTiming, feedback: Any) -> LoopMargins:
             continue
         fp = brentq(lambda x: loop(np.array([x]))[0].imag, grid[k], grid[k + 1], xtol=1e-12)
         val = loop(np.array([fp]))[0]
-        if val.real < 0:
+        if val.real < 0 and abs(val) < 1.0:  # room for the loop gain to grow
             phase_cross.append((float(-20 * np.log10(abs(val))), fp))
     pm, fc = min(crossings) if crossings else (float("inf"), float("nan"))
     gm, fp = min(phase_cross) if phase_cross else (float("inf"), float("nan"))
@@ -448,13 +470,11 @@ def sinusoidal_steady_state(
     a = check_scalar("amplitude", amplitude)
     s = fine_offsets(L, fine) if offsets is None else as_vector("offsets", offsets)
     H = L.frame_C[0]
-    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, H, K, S)
+    A_cl, b, _ = _runout_loop(L, K, S)
     if np.max(np.abs(np.linalg.eigvals(A_cl))) >= 1.0:
         raise ValueError("the loop is not stable: a steady state does not exist")
     n_z, q = L.n_z, K.order
     SD, SC = S @ K.D, S @ K.C
-    # controller input m = H z - d (runout enters the measurement with a minus sign)
-    b = np.concatenate([L.frame_B @ (SD[:, 0] * -1.0), K.B[:, 0] * -1.0])
     z1 = np.exp(1j * 2 * np.pi * f * T)
     W = np.linalg.solve(z1 * np.eye(n_z + q) - A_cl, b * a)
     Z, Q = W[:n_z], W[n_z:]

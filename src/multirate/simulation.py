@@ -8,6 +8,7 @@ actuator with optional saturation and DAC quantization.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -16,8 +17,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import check_integer, check_scalar, fmt
+from ._validation import as_vector, check_integer, check_scalar, fmt
 from .discretize import held_input_gains
+from .disturbance import DisturbanceModel, augment
 from .lifting import LiftedPlant, lift
 from .plant import Plant, as_plant
 from .response import fine_offsets, recurse
@@ -238,18 +240,11 @@ def _plants(plant: Any) -> tuple[list[Plant], bool]:
 
 
 def _augment(plant: Plant, signal: Signal | None) -> Plant:
-    """Append the input-disturbance generator: eq. (22) with ``u - d``."""
+    """Append the input-disturbance generator to the plant state (eq. 22, ``u - d``)."""
     if signal is None or signal.order == 0:
         return plant
     Ad, cd, _ = signal.generator()
-    n, q = plant.order, Ad.shape[0]
-    A = np.zeros((n + q, n + q))
-    A[:n, :n] = plant.A
-    A[:n, n:] = -plant.B @ cd[None, :]
-    A[n:, n:] = Ad
-    B = np.vstack([plant.B, np.zeros((q, 1))])
-    C = np.hstack([plant.C, np.zeros((1, q))])
-    return Plant(A, B, C, plant.D, delay=plant.delay)
+    return augment(plant, DisturbanceModel(Ad, cd))
 
 
 def _runs_of(name: str, arr: NDArray[np.float64], single_ndim: int) -> int | None:
@@ -272,7 +267,7 @@ def simulate(
     reference: Trajectory | Callable[[NDArray[np.float64]], ArrayLike] | None = None,
     disturbances: Disturbances | None = None,
     actuator: Actuator | None = None,
-    fine: int | None = 10,
+    fine: int | ArrayLike | None = 10,
     runs: int | None = None,
     seed: int | np.random.Generator | None = None,
     x0: ArrayLike | None = None,
@@ -302,9 +297,11 @@ def simulate(
         ``y*(t)`` for the error signals ``e`` and ``e_fine``.
     disturbances : Disturbances, optional
     actuator : Actuator, optional
-    fine : int or None, optional
-        Points per input interval on the fine grid (default 10); ``None`` keeps only
-        frame-rate signals (bounded memory for long runs).
+    fine : int, array_like or None, optional
+        Points per input interval on the fine grid (default 10), or explicit offsets
+        (s) in ``[0, T_f)`` from every frame instant (e.g. ``(tau + nu_k T_f) mod T_f``
+        for the evaluation instants); ``None`` keeps only frame-rate signals (bounded
+        memory for long runs).
     runs : int, optional
         Number of runs when only the noise differs between them.
     seed : int or numpy.random.Generator, optional
@@ -535,7 +532,7 @@ def simulate(
         t_fine = np.zeros(0)
         y_fine = np.zeros((*batch, 0))
     else:
-        s = fine_offsets(L0, fine)
+        s = _fine_grid(L0, fine)
         Kf = s.size
         # x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]: one matrix for all offsets, so the
         # fine grid of every frame and run is a single matrix product
@@ -593,6 +590,20 @@ def simulate(
         _fine_vectors=fine_vectors,
         _fine_map=fine_map,
     )
+
+
+def _fine_grid(lifted: LiftedPlant, fine: Any) -> NDArray[np.float64]:
+    """Offsets of the fine grid: K points per input interval, or explicit offsets."""
+    if isinstance(fine, numbers.Integral) and not isinstance(fine, bool):
+        return fine_offsets(lifted, fine)
+    s = as_vector("fine", fine)
+    T = lifted.period
+    if s.size == 0 or np.any(s < 0) or np.any(s >= T):
+        raise ValueError(
+            f"fine offsets must lie in [0, T_f) = [0, {T:.6g}) s; got {fmt(s)} "
+            "(or pass an integer number of points per input interval)"
+        )
+    return s
 
 
 def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:

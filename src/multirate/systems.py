@@ -94,18 +94,22 @@ class DiscreteSystem:
     def frequency_response(self, freq_hz: ArrayLike) -> NDArray[np.complex128]:
         """Complex response ``C (zI - A)^{-1} B + D`` at ``z = exp(j 2 pi f dt)``.
 
-        Returns an array of shape (len(freq_hz), p, m).
+        Returns an array of shape (len(freq_hz), p, m); ``inf`` exactly on a pole.
         """
         f = np.atleast_1d(np.asarray(freq_hz, dtype=float))
         z = np.exp(1j * 2 * np.pi * f * self.dt)
         q = self.order
         out = np.empty((f.size, self.n_outputs, self.n_inputs), dtype=complex)
         for i, zi in enumerate(z):
-            if q:
-                X = np.linalg.solve(zi * np.eye(q) - self.A, self.B)
-                out[i] = self.C @ X + self.D
-            else:
+            if not q:
                 out[i] = self.D
+                continue
+            try:
+                X = np.linalg.solve(zi * np.eye(q) - self.A, self.B)
+            except np.linalg.LinAlgError:  # exactly on a pole
+                out[i] = np.inf
+                continue
+            out[i] = self.C @ X + self.D
         return out
 
     def dc_gain(self) -> NDArray[np.float64]:
