@@ -8,6 +8,7 @@ simulator and the paper's hard-disk-drive study.
 from . import analysis, disturbance, hdd, signals
 from ._validation import SingularDesignError
 from .discretize import held_input_gains, zoh_blocks
+from .dob import SingleRateDOB, design_single_rate_dob
 from .lifting import LiftedPlant, lift
 from .pdr import (
     DisturbanceRejectionController,
@@ -15,6 +16,7 @@ from .pdr import (
     PlaceFramePoles,
     design_pdr,
 )
+from .pilead import PILeadController, design_pi_lead
 from .plant import Plant
 from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
 from .response import OpenLoopResponse, open_loop_response
@@ -31,6 +33,7 @@ from .trajectory import (
     sampled_trajectory,
     seek_trajectory,
 )
+from .zpetc import ZeroPhaseController, ZPETCFeedforward, design_zpetc
 
 __all__ = [
     "Actuator",
@@ -42,6 +45,7 @@ __all__ = [
     "LiftedPlant",
     "MatchContinuous",
     "OpenLoopResponse",
+    "PILeadController",
     "PTCFeedforward",
     "PerfectTrackingController",
     "PlaceFramePoles",
@@ -50,11 +54,17 @@ __all__ = [
     "SampledTrajectory",
     "SeekTrajectory",
     "SimulationResult",
+    "SingleRateDOB",
     "SingularDesignError",
     "Trajectory",
+    "ZPETCFeedforward",
+    "ZeroPhaseController",
     "analysis",
     "design_pdr",
+    "design_pi_lead",
     "design_ptc",
+    "design_single_rate_dob",
+    "design_zpetc",
     "desired_state",
     "disturbance",
     "hdd",

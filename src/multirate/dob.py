@@ -1,0 +1,185 @@
+"""Single-rate state feedback with a disturbance observer (the baseline of Fig. 11).
+
+The disturbance is modelled the only way a single-rate design can: by its samples,
+``d[z] = Z[d(s)]`` (``x_d[k+1] = e^{A_cd T} x_d[k]``), entering with the held input.
+The controller then has the internal model, so the error vanishes *at the samples* in
+steady state, but nothing constrains it between them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import check_scalar, readonly
+from .disturbance import DisturbanceModel
+from .lifting import LiftedPlant, lift
+from .observer import GopinathObserver, gopinath_observer, place
+from .pdr import (
+    DEFAULT_DISTURBANCE_SLOWDOWN,
+    DEFAULT_OBSERVER_SPEEDUP,
+    DEFAULT_REGULATOR_BANDWIDTH,
+    MatchContinuous,
+    PlaceFramePoles,
+    butterworth_poles,
+)
+from .plant import Plant, as_plant
+from .systems import DiscreteSystem
+from .timing import FrameTiming
+
+__all__ = ["SingleRateDOB", "design_single_rate_dob"]
+
+
+@dataclass(frozen=True, eq=False)
+class SingleRateDOB:
+    """Single-rate state feedback plus disturbance observer; see :func:`design_single_rate_dob`.
+
+    Attributes
+    ----------
+    plant : Plant
+    disturbance : DisturbanceModel
+    period : float
+    lifted : LiftedPlant
+        Single-rate exact model (N = M = 1), with the inputs in flight as states.
+    A_d : ndarray
+        ``e^{A_cd T}``: the sampled disturbance model.
+    K : ndarray, shape (1, n_z)
+        State feedback ``u = -K z_hat + c_cd x_d_hat``.
+    F : ndarray, shape (1, n_z + q)
+        ``[-K, c_cd]`` on the augmented estimate.
+    observer : GopinathObserver
+    controller : DiscreteSystem
+        Eq. (34) form, from ``y[k]`` to ``u[k]`` (paper sign; plug into
+        :func:`multirate.simulate` with a one-input timing).
+    """
+
+    plant: Plant
+    disturbance: DisturbanceModel
+    period: float
+    lifted: LiftedPlant
+    A_d: NDArray[np.float64]
+    K: NDArray[np.float64]
+    F: NDArray[np.float64]
+    observer: GopinathObserver
+    controller: DiscreteSystem
+
+    def to_control(self) -> Any:
+        """The controller as ``control.StateSpace``."""
+        return self.controller.to_control()
+
+
+def design_single_rate_dob(
+    plant: Any,
+    period: float,
+    disturbance: DisturbanceModel,
+    *,
+    regulator: MatchContinuous | PlaceFramePoles | None = None,
+    observer: ArrayLike | None = None,
+) -> SingleRateDOB:
+    """Single-rate state-feedback and disturbance-observer design (``d[z] = Z[d(s)]``).
+
+    Parameters
+    ----------
+    plant : Plant or python-control system
+        Continuous SISO plant with its delay.
+    period : float
+        Sampling = control period ``T`` (s).
+    disturbance : DisturbanceModel
+        The same continuous model as for :func:`multirate.design_pdr`; it is sampled.
+    regulator : MatchContinuous or PlaceFramePoles, optional
+        The same kind of pole specification as ``design_pdr``: continuous poles mapped
+        by ``z = e^{s T}``, or frame-rate poles. The inputs in flight get poles at 0.
+        Default: the same as ``design_pdr`` (n poles at ``-2 pi 0.055 / T``).
+    observer : array_like, optional
+        ``n_z + q - 1`` poles of the minimal-order observer. Default as ``design_pdr``
+        (``n - 1`` at ``-3 w_r``, a Butterworth pattern of order q at ``w_r / 8``),
+        plus 0 for each input in flight.
+
+    Returns
+    -------
+    SingleRateDOB
+
+    Notes
+    -----
+    The design model is ``z[k+1] = Phi z + Gamma (u - d)``, ``d[k] = c_cd x_d[k]``
+    (the disturbance held like the input), and the control ``u = -K z_hat + d_hat``
+    cancels ``d`` in that model. With these poles it is the like-for-like
+    single-rate counterpart of the multirate PDR design.
+
+    Examples
+    --------
+    >>> from multirate import design_single_rate_dob, disturbance, hdd
+    >>> dob = design_single_rate_dob(hdd.nominal_plant(), hdd.SAMPLING_PERIOD,
+    ...                              disturbance.step() + disturbance.sinusoid(120.0))
+    >>> dob.controller.n_inputs, dob.controller.n_outputs
+    (1, 1)
+    """
+    p = as_plant(plant).require_siso()
+    T = check_scalar("period", period, positive=True, unit="s")
+    if not isinstance(disturbance, DisturbanceModel):
+        raise TypeError(
+            f"disturbance must be a multirate DisturbanceModel; got {type(disturbance).__name__}"
+        )
+    L = lift(p, FrameTiming.uniform(T, inputs=1))
+    n, q, n_z = p.order, disturbance.order, L.n_z
+    n_w = n_z - n
+    A_d = scipy.linalg.expm(disturbance.A_cd * T)
+    c_d = disturbance.c_cd
+    Phi, Gam, H = L.frame_A, L.frame_B[:, 0], L.frame_C[0]
+
+    w_r = 2 * np.pi * DEFAULT_REGULATOR_BANDWIDTH / T
+    if regulator is None:
+        regulator = MatchContinuous(np.full(n, -w_r, dtype=complex))
+    if isinstance(regulator, MatchContinuous):
+        plant_poles = np.exp(regulator.poles * T)
+    elif isinstance(regulator, PlaceFramePoles):
+        plant_poles = regulator.poles
+    else:
+        raise TypeError(
+            f"regulator must be MatchContinuous or PlaceFramePoles; got {type(regulator).__name__}"
+        )
+    if plant_poles.size != n:
+        raise ValueError(
+            f"regulator needs n = {n} poles (one per plant state); got {plant_poles.size}"
+        )
+    K = place(Phi, Gam, np.concatenate([plant_poles, np.zeros(n_w)]))[None, :]
+
+    A_a = np.block([[Phi, -np.outer(Gam, c_d)], [np.zeros((q, n_z)), A_d]])
+    B_a = np.concatenate([Gam, np.zeros(q)])[:, None]
+    C_a = np.concatenate([H, np.zeros(q)])[None, :]
+    if observer is None:
+        obs_s = np.concatenate(
+            [
+                np.full(n - 1, -DEFAULT_OBSERVER_SPEEDUP * w_r, dtype=complex),
+                butterworth_poles(q, w_r / DEFAULT_DISTURBANCE_SLOWDOWN),
+            ]
+        )
+        obs_z = np.concatenate([np.exp(obs_s * T), np.zeros(n_w)])
+    else:
+        obs_z = np.atleast_1d(np.asarray(observer, dtype=complex))
+    obs = gopinath_observer(A_a, B_a, C_a, obs_z)
+    F = np.concatenate([-K[0], c_d])[None, :]
+    FC = F @ obs.C_hat
+    Fd = F @ obs.d_hat
+    controller = DiscreteSystem(
+        obs.A_hat + obs.J_hat @ FC,
+        (obs.b_hat + obs.J_hat[:, 0] * Fd[0])[:, None],
+        FC,
+        Fd[:, None],
+        T,
+    )
+    return SingleRateDOB(
+        plant=p,
+        disturbance=disturbance,
+        period=T,
+        lifted=L,
+        A_d=readonly(A_d),
+        K=readonly(K),
+        F=readonly(F),
+        observer=obs,
+        controller=controller,
+    )
