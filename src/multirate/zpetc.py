@@ -256,9 +256,9 @@ def design_zpetc(plant: Any, period: float, *, margin: float = 0.1) -> ZeroPhase
         raise ValueError("the sampled plant must be strictly proper (relative degree >= 1)")
     keep = np.abs(zeros) >= 1 - mg
     zu, za = zeros[keep], zeros[~keep]
-    A = np.real(np.poly(poles))
-    B_a = gain * np.real(np.poly(za))
-    B_u = np.real(np.poly(zu))
+    A = np.atleast_1d(np.real(np.poly(poles)))
+    B_a = gain * np.atleast_1d(np.real(np.poly(za)))
+    B_u = np.atleast_1d(np.real(np.poly(zu)))
     return ZeroPhaseController(
         plant=p,
         period=T,

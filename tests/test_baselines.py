@@ -1,0 +1,201 @@
+"""ZPETC, PI-lead and single-rate DOB: faithful baselines, tested in their own right."""
+
+import control
+import numpy as np
+import pytest
+
+from multirate import (
+    Disturbances,
+    FrameTiming,
+    Plant,
+    Trajectory,
+    design_pi_lead,
+    design_single_rate_dob,
+    design_zpetc,
+    disturbance,
+    hdd,
+    lift,
+    seek_trajectory,
+    simulate,
+)
+from multirate.analysis import loop_margins, sinusoidal_steady_state
+from multirate.signals import sinusoid
+
+T = hdd.SAMPLING_PERIOD
+
+
+class _Sine(Trajectory):
+    def __init__(self, w):
+        self.w, self.start, self.smoothness = w, 0.0, 50
+
+    def derivatives(self, t, order):
+        t = np.asarray(t, float)
+        return np.array([self.w**k * np.sin(self.w * t + k * np.pi / 2) for k in range(order + 1)])
+
+
+# ------------------------------------------------------------------------- ZPETC
+def test_zpetc_zeros_match_the_fractional_delay_closed_form():
+    """1/s^2 with tau = eps T: numerator (1-eps)^2 z^2 + (1 + 2 eps - 2 eps^2) z + eps^2."""
+    eps = hdd.TOTAL_DELAY / T
+    want = np.sort(np.roots([(1 - eps) ** 2, 1 + 2 * eps - 2 * eps**2, eps**2]).real)
+    z = design_zpetc(hdd.nominal_plant(), T)
+    np.testing.assert_allclose(z.zeros_kept.real, [want[0]], rtol=1e-8)  # -7.29: outside
+    np.testing.assert_allclose(z.zeros_cancelled.real, [want[1]], rtol=1e-8)  # -0.21
+    assert z.d == 1 and z.preview == 2
+    # with margin 0.85 the zero at -0.21 counts as too close to the circle
+    assert design_zpetc(hdd.nominal_plant(), T, margin=0.85).zeros_kept.size == 2
+
+
+PLANTS = {
+    "hdd_delayed": (hdd.nominal_plant(), T),
+    "hdd_no_delay": (hdd.nominal_plant(delay=0.0), T),  # ZOH zero at -1, on the circle
+    "third_order_delayed": (Plant.from_tf([6.0], [1.0, 6.0, 11.0, 6.0], delay=0.13), 0.2),
+    "lightly_damped": (Plant.modal(1.0, [1.0], [0.1], [1.0], delay=0.05), 0.1),
+}
+
+
+@pytest.mark.parametrize("name", list(PLANTS))
+def test_zpetc_command_response_is_zero_phase_with_unit_dc_gain(name):
+    plant, period = PLANTS[name]
+    z = design_zpetc(plant, period)
+    f = np.linspace(0.001, 0.5, 25) / period
+    g = z.command_response(f)
+    assert np.max(np.abs(g.imag)) < 1e-9 * np.max(np.abs(g.real))
+    # the design's response is the zero-phase form |B_u(e^{jw})|^2 / B_u(1)^2
+    zi = np.exp(-2j * np.pi * f * period)
+    bu = np.polyval(z.B_u[::-1], zi)
+    np.testing.assert_allclose(g.real, np.abs(bu) ** 2 / np.sum(z.B_u) ** 2, rtol=1e-8)
+    # unit DC gain (evaluated near DC: the plant's integrators make z = 1 itself singular)
+    assert abs(z.command_response([1e-4 / period])[0] - 1) < 1e-6
+    if np.all(z.zeros_kept.real < 0):  # ZOH sampling zeros: the gain only falls
+        assert np.all((g.real > -1e-12) & (g.real <= 1 + 1e-9))
+
+
+@pytest.mark.parametrize("name", ["hdd_delayed", "third_order_delayed"])
+def test_zpetc_sinusoid_comes_out_in_phase_scaled(name):
+    """Independent of the polynomial algebra: filter a sampled sinusoid, run the model."""
+    plant, period = PLANTS[name]
+    z = design_zpetc(plant, period)
+    for frac in (0.05, 0.2, 0.4):
+        w = 2 * np.pi * frac / period
+        ff = z.feedforward(_Sine(w), 400)
+        g = z.command_response([frac / period])[0].real
+        late = slice(200, 380)
+        np.testing.assert_allclose(ff.y0[late], g * np.sin(w * ff.t[late]), atol=1e-8)
+        assert 0 < g <= 1
+
+
+def test_zpetc_without_uncancellable_zeros_is_exact_inversion():
+    plant = Plant.from_tf([2.0], [1.0, 2.0])  # first order, no delay: no ZOH zeros
+    z = design_zpetc(plant, 0.1)
+    assert z.zeros_kept.size == 0 and z.preview == z.d == 1
+    traj = seek_trajectory(1.0, 0.5)
+    ff = z.feedforward(traj, 60)
+    np.testing.assert_allclose(ff.y0, ff.y_desired, atol=1e-12)
+    np.testing.assert_allclose(z.command_response([0.1, 2.0, 4.99]), 1.0, atol=1e-12)
+
+
+def test_zpetc_feedforward_alignment_and_simulation():
+    z = design_zpetc(hdd.nominal_plant(), T)
+    traj = seek_trajectory(1.0, 2800.0)
+    ff = z.feedforward(traj, 15)
+    np.testing.assert_allclose(ff.t[:3] / T, [-2, -1, 0])
+    assert ff.u0.shape == (17, 1)
+    # u0[k] is issued at t[k]: simulate replays it on the single-rate timing
+    sim = simulate(
+        hdd.nominal_plant(), hdd.timing(inputs=1), feedforward=ff, reference=traj, fine=None
+    )
+    np.testing.assert_allclose(sim.y, ff.y0, atol=1e-12)
+    arr = z.feedforward(traj(np.arange(15) * T))
+    np.testing.assert_allclose(arr.u0[:10], ff.u0[:10], atol=1e-12)
+    with pytest.raises(ValueError, match=r"samples must be an integer >= 1 for a trajectory"):
+        z.feedforward(traj)
+
+
+def test_zpetc_bad_input():
+    with pytest.raises(ValueError, match=r"period must be > 0 s; got -1.0"):
+        design_zpetc(hdd.nominal_plant(), -1.0)
+    with pytest.raises(ValueError, match=r"margin must be in \[0, 1\); got 1.0"):
+        design_zpetc(hdd.nominal_plant(), T, margin=1.0)
+    assert design_zpetc(hdd.nominal_plant(), T).to_control().dt == T
+
+
+# ------------------------------------------------------------------------- PI-lead
+@pytest.mark.parametrize(("fc", "pm"), [(300.0, 40.0), (400.0, 35.0), (450.0, 30.0)])
+def test_pi_lead_meets_the_request_on_the_delayed_plant(fc, pm):
+    c = design_pi_lead(hdd.nominal_plant(), T, crossover_hz=fc, phase_margin_deg=pm)
+    assert abs(c.crossover_hz - fc) < 0.05 * fc
+    assert abs(c.phase_margin_deg - pm) < 0.5
+    # independent reference: python-control on the series connection
+    P = lift(hdd.nominal_plant(), FrameTiming.uniform(T, inputs=1)).to_control()
+    gm, pm_ref, _, _, wgc, _ = control.stability_margins(P * c.to_control(), method="frd")
+    assert pm_ref == pytest.approx(c.phase_margin_deg, abs=1e-4)
+    assert wgc / (2 * np.pi) == pytest.approx(c.crossover_hz, rel=1e-5)
+    assert 20 * np.log10(gm) == pytest.approx(c.gain_margin_db, abs=1e-4)
+    assert loop_margins(hdd.nominal_plant(), hdd.timing(inputs=1), c.c2).stable
+    np.testing.assert_allclose(c.c2.D, -c.controller.D)
+
+
+def test_pi_lead_impossible_requests():
+    with pytest.raises(
+        ValueError, match=r"cannot be met: it needs .* deg of lead .* the 76.7 us delay alone costs"
+    ):
+        design_pi_lead(hdd.nominal_plant(), T, crossover_hz=1000.0, phase_margin_deg=40.0)
+    with pytest.raises(
+        ValueError,
+        match=r"crossover_hz must be below the Nyquist frequency 1/\(2T\) = 3609.07 Hz; got 4000 Hz",
+    ):
+        design_pi_lead(hdd.nominal_plant(), T, crossover_hz=4000.0, phase_margin_deg=40.0)
+    with pytest.raises(ValueError, match=r"phase_margin_deg must be in \(0, 90\); got 95"):
+        design_pi_lead(hdd.nominal_plant(), T, crossover_hz=300.0, phase_margin_deg=95.0)
+    with pytest.raises(ValueError, match=r"period must be > 0 s; got 0.0"):
+        design_pi_lead(hdd.nominal_plant(), 0.0, crossover_hz=300.0, phase_margin_deg=40.0)
+
+
+# ------------------------------------------------------------------- single-rate DOB
+MODEL_A = disturbance.step() + disturbance.sinusoid(120.0)
+
+
+def test_dob_internal_model_zero_error_at_samples_not_between():
+    dob = design_single_rate_dob(hdd.nominal_plant(), T, MODEL_A)
+    timing = hdd.timing(inputs=1)
+    sim = simulate(
+        hdd.nominal_plant(),
+        timing,
+        frames=3000,
+        feedback=dob.controller,
+        fine=20,
+        disturbances=Disturbances(output=sinusoid(1.0, 120.0, 0.3)),
+    )
+    peak = np.max(np.abs(sim.pe))
+    assert np.max(np.abs(sim.pe[-300:])) < 1e-9 * peak  # at the samples
+    between = np.max(np.abs(sim.pe_fine[-300 * 20 :]))
+    assert between > 1e-6  # 1.2e-5 trk measured for 1 trk runout
+    prof = sinusoidal_steady_state(hdd.nominal_plant(), timing, dob.controller, freq_hz=120.0)
+    assert prof.sampled_amplitude < 1e-9
+    assert prof.amplitude.max() == pytest.approx(between, rel=0.05)
+
+
+def test_dob_defaults_cross_near_500_hz_and_follow_the_pole_specification():
+    for model in (MODEL_A, disturbance.step()):
+        dob = design_single_rate_dob(hdd.nominal_plant(), T, model)
+        m = loop_margins(hdd.actual_plant(), hdd.timing(inputs=1), dob.controller)
+        assert m.stable and 400 < m.crossover_hz < 600 and m.phase_margin_deg > 30
+    L = dob.lifted
+    eig = np.linalg.eigvals(L.frame_A - np.outer(L.frame_B[:, 0], dob.K[0]))
+    w_r = 2 * np.pi * 0.055 / T
+    np.testing.assert_allclose(
+        np.sort(np.abs(eig)),
+        np.sort([0.0] * len(L.past_inputs) + [np.exp(-w_r * T)] * 2),
+        atol=1e-5,
+    )
+    assert dob.to_control().dt == T
+
+
+def test_dob_bad_input():
+    with pytest.raises(ValueError, match=r"observer needs n - 1 = 5 poles"):
+        design_single_rate_dob(hdd.nominal_plant(), T, MODEL_A, observer=[0.1, 0.2])
+    with pytest.raises(TypeError, match=r"disturbance must be a multirate DisturbanceModel"):
+        design_single_rate_dob(hdd.nominal_plant(), T, None)
+    with pytest.raises(ValueError, match=r"period must be > 0 s"):
+        design_single_rate_dob(hdd.nominal_plant(), 0.0, MODEL_A)
