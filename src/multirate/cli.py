@@ -1,13 +1,19 @@
 """Command-line interface: a thin layer over the library.
 
+``multirate reproduce --out DIR`` regenerates the paper's tables and figures;
 ``multirate demo`` lifts the paper's HDD plant and prints the matrices.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import sys
+import tempfile
+import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -43,6 +49,72 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_out(parser: argparse.ArgumentParser, out: Path, force: bool) -> None:
+    if out.exists() and not out.is_dir():
+        parser.error(f"--out {out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        parser.error(
+            f"--out {out} is not empty; refusing to overwrite it (use --force to replace it)"
+        )
+    parent = out.resolve().parent
+    if not parent.is_dir():
+        parser.error(f"--out {out}: the parent folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        parser.error(f"--out {out}: the parent folder {parent} is not writable")
+
+
+def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from .report import write_outputs
+    from .reproduce import ReproduceConfig, progress_total, reproduce
+
+    out = Path(args.out)
+    _check_out(parser, out, args.force)
+    cfg = ReproduceConfig(seeks=args.seeks, seed=args.seed)
+    parent = out.resolve().parent
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
+    except OSError as exc:
+        parser.error(f"--out {out}: cannot create a folder in {parent}: {exc.strerror}")
+    start = time.perf_counter()
+    try:
+        from tqdm import tqdm
+
+        with tqdm(
+            total=progress_total(cfg),
+            desc="reproducing",
+            unit="seek",
+            file=sys.stderr,
+            disable=args.quiet,
+        ) as bar:
+            rep = reproduce(cfg, progress=bar.update)
+        write_outputs(rep, tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; give it the usual mode
+        if out.exists():  # --force: swap the finished folder in, then drop the old one
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    t3 = rep.table3
+    print(
+        f"wrote {out}/ (report.html, table3.json/.csv/.md, fig8/9/11.png, results.json) "
+        f"in {time.perf_counter() - start:.1f} s"
+    )
+    for cond in ("A", "B"):
+        p, z = t3[cond]["PTC"], t3[cond]["ZPETC"]
+        print(
+            f"  condition {cond}: PTC {p.mean_Ts:.2f} T_s (continuous {p.fine_mean_Ts:.2f}), "
+            f"ZPETC {z.mean_Ts:.2f} T_s (continuous {z.fine_mean_Ts:.2f})"
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="multirate",
@@ -50,6 +122,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"multirate {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    rep = sub.add_parser(
+        "reproduce",
+        help="regenerate the paper's Table 3 and Figs. 8, 9, 11 with an HTML report",
+        description="Regenerate the HDD study of section 3: Monte Carlo seeks (Table 3), "
+        "Figs. 8, 9 and 11, and report.html comparing them with the paper.",
+    )
+    rep.add_argument("--out", required=True, help="output folder (created; must be new or empty)")
+    rep.add_argument(
+        "--seeks",
+        type=int,
+        default=2000,
+        help="Monte Carlo seeks per method and condition (default 2000)",
+    )
+    rep.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    rep.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    rep.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep.set_defaults(func=_reproduce)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
     demo.add_argument("--inputs", type=int, default=4, help="input multiplicity N (default 4)")
     demo.set_defaults(func=_demo)
@@ -65,6 +154,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if getattr(args, "inputs", 1) < 1:
         parser.error(f"--inputs must be an integer >= 1; got {args.inputs}")
+    if getattr(args, "seeks", 1) < 1:
+        parser.error(f"--seeks must be an integer >= 1; got {args.seeks}")
+    if getattr(args, "seed", 0) < 0:
+        parser.error(f"--seed must be an integer >= 0; got {args.seed}")
+    if args.func is _reproduce:
+        return _reproduce(args, parser)
     return int(args.func(args))
 
 
