@@ -69,7 +69,16 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
 
     out = Path(args.out)
     _check_out(parser, out, args.force)
-    cfg = ReproduceConfig(seeks=args.seeks, seed=args.seed)
+    resonance = {
+        k: v
+        for k, v in (
+            ("resonance_hz", args.resonance_hz),
+            ("zeta", args.zeta),
+            ("kappa", args.kappa),
+        )
+        if v is not None
+    }
+    cfg = ReproduceConfig(seeks=args.seeks, seed=args.seed, resonance=resonance)
     parent = out.resolve().parent
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
@@ -137,6 +146,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     rep.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    rep.add_argument(
+        "--resonance-hz",
+        type=float,
+        default=None,
+        help="actual plant's first resonance in Hz (default 2700, NOTES.md)",
+    )
+    rep.add_argument("--zeta", type=float, default=None, help="its damping (default 0.05)")
+    rep.add_argument("--kappa", type=float, default=None, help="its residue (default -0.3)")
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
@@ -158,6 +175,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--seeks must be an integer >= 1; got {args.seeks}")
     if getattr(args, "seed", 0) < 0:
         parser.error(f"--seed must be an integer >= 0; got {args.seed}")
+    if getattr(args, "resonance_hz", None) is not None and not args.resonance_hz > 0:
+        parser.error(f"--resonance-hz must be > 0; got {args.resonance_hz}")
+    if getattr(args, "zeta", None) is not None and not args.zeta > 0:
+        parser.error(f"--zeta must be > 0; got {args.zeta}")
     if args.func is _reproduce:
         return _reproduce(args, parser)
     return int(args.func(args))

@@ -145,7 +145,7 @@ def _results(rep: Reproduction) -> dict[str, Any]:
                 "feedback_phase_margin_deg": cfg.feedback_phase_margin_deg,
                 "seek_frames": cfg.seek_frames,
                 "points_per_frame": cfg.points_per_frame,
-                "resonance": hdd.RESONANCE,
+                "resonance": cfg.resonance,
                 "delay_s": hdd.TOTAL_DELAY,
                 "sampling_period_s": hdd.SAMPLING_PERIOD,
                 "seek_tolerance_trk": hdd.SEEK_TOLERANCE,
@@ -238,7 +238,7 @@ def _report_html(rep: Reproduction, res: dict[str, Any]) -> str:
     fol = res["following"]
     sens_rows = []
     for row in rep.sensitivity:
-        change = ", ".join(f"{k} = {v:g}" for k, v in row["change"].items()) or "assumed (NOTES.md)"
+        change = ", ".join(f"{k} = {v:g}" for k, v in row["change"].items()) or "as assumed"
         r = [change]
         for cond in ("A", "B"):
             for m in ("PTC", "ZPETC"):
@@ -371,8 +371,8 @@ near the paper's 500 Hz.</p>
 <h2>Sensitivity to the assumed resonance</h2>
 <p>The paper gives only "first mechanical resonance around 2.7 kHz". Mean seek time [T_s],
 sampled / continuous, {rep.sensitivity[0]["seeks"] if rep.sensitivity else 0} seeks per entry,
-changing one parameter at a time from f = {hdd.RESONANCE["resonance_hz"]:g} Hz,
-zeta = {hdd.RESONANCE["zeta"]:g}, kappa = {hdd.RESONANCE["kappa"]:g}:</p>
+changing one parameter at a time from f = {cfg.resonance["resonance_hz"]:g} Hz,
+zeta = {cfg.resonance["zeta"]:g}, kappa = {cfg.resonance["kappa"]:g}:</p>
 {_html_table(sens_header, sens_rows)}
 
 <h2>Where and why the simulation differs from the paper</h2>
@@ -384,7 +384,7 @@ a Monte Carlo over drives varies the gain ({cfg.variation.gain:.0%}), the resona
 notch filter's exact phase, current-loop dynamics, quantization, the seek controller's details)
 are absent.</li>
 <li><b>The assumed resonance shapes the end of the seek.</b> Both feedforwards are designed on the
-rigid-body model and excite the assumed {hdd.RESONANCE["resonance_hz"]:g} Hz mode; after the
+rigid-body model and excite the assumed {cfg.resonance["resonance_hz"]:g} Hz mode; after the
 1-trk seek (t &gt; {RING_FROM_TS:g} T_s) the error still rings with a peak of
 {ring["PTC"]:.3f} trk with PTC and {ring["ZPETC"]:.3f} trk with ZPETC, against a band of
 {hdd.SEEK_TOLERANCE:.3f} trk, so whether a seek counts as settled at a given sample is close to

@@ -36,7 +36,7 @@ from .signals import sinusoid
 from .simulation import Disturbances, SimulationResult, simulate
 from .zpetc import ZeroPhaseController, design_zpetc
 
-__all__ = ["ReproduceConfig", "Reproduction", "SeekStats", "reproduce"]
+__all__ = ["ReproduceConfig", "Reproduction", "SeekStats", "reproduce", "seek_table"]
 
 Progress = Callable[[int], None]
 
@@ -62,6 +62,9 @@ class ReproduceConfig:
         Fine-grid points per frame, the same for both methods.
     sensitivity_seeks : int
         Seeks per setting of the resonance-sensitivity table.
+    resonance : dict
+        The actual plant's first mode (``resonance_hz``, ``zeta``, ``kappa``); default
+        :data:`multirate.hdd.RESONANCE` (NOTES.md). The sensitivity table varies it.
     batch : int
         Seeks simulated at once (bounds memory; one progress step each).
     """
@@ -76,8 +79,15 @@ class ReproduceConfig:
     points_per_frame: int = 40
     sensitivity_seeks: int = 200
     batch: int = 500
+    resonance: dict[str, float] = field(default_factory=lambda: dict(hdd.RESONANCE))
 
     def __post_init__(self) -> None:
+        unknown = set(self.resonance) - set(hdd.RESONANCE)
+        if unknown:
+            raise ValueError(
+                f"resonance keys must be among {sorted(hdd.RESONANCE)}; got {sorted(unknown)}"
+            )
+        object.__setattr__(self, "resonance", {**hdd.RESONANCE, **self.resonance})
         check_integer("seeks", self.seeks, minimum=1)
         check_integer("seed", self.seed, minimum=0)
         check_scalar("noise", self.noise, nonnegative=True)
@@ -239,7 +249,7 @@ def _nominal_seeks(designs: dict[Any, Any], cfg: ReproduceConfig, **resonance: f
 
 
 # ---------------------------------------------------------------------- following
-def _following(progress: Progress | None) -> dict[str, Any]:
+def _following(cfg: ReproduceConfig, progress: Progress | None) -> dict[str, Any]:
     T = hdd.SAMPLING_PERIOD
     nominal = hdd.nominal_plant()
     tau = nominal.delay
@@ -261,7 +271,7 @@ def _following(progress: Progress | None) -> dict[str, Any]:
         loops[key] = loop_response(nominal, timing, ctrl, freq)
         margins[key] = {
             "nominal": loop_margins(nominal, timing, ctrl),
-            "actual": loop_margins(hdd.actual_plant(), timing, ctrl),
+            "actual": loop_margins(hdd.actual_plant(**cfg.resonance), timing, ctrl),
         }
         prof = sinusoidal_steady_state(
             nominal,
@@ -329,7 +339,7 @@ def _sensitivity(designs: dict[Any, Any], cfg: ReproduceConfig, progress: Progre
     rows = []
     seeks = min(cfg.sensitivity_seeks, cfg.seeks)
     for change in SENSITIVITY_SETTINGS:
-        resonance = {**hdd.RESONANCE, **change}
+        resonance = {**cfg.resonance, **change}
         table = _monte_carlo(designs, cfg, seeks, cfg.seed + 1, resonance, None)
         rows.append(
             {
@@ -346,6 +356,12 @@ def _sensitivity(designs: dict[Any, Any], cfg: ReproduceConfig, progress: Progre
 
 
 # ---------------------------------------------------------------------- the study
+def seek_table(cfg: ReproduceConfig | None = None) -> dict[str, dict[str, SeekStats]]:
+    """Only the Monte Carlo of Table 3 (both conditions, PTC and ZPETC)."""
+    cfg = cfg if cfg is not None else ReproduceConfig()
+    return _monte_carlo(_designs(cfg), cfg, cfg.seeks, cfg.seed, cfg.resonance, None)
+
+
 def progress_total(cfg: ReproduceConfig) -> int:
     """Number of progress steps :func:`reproduce` reports."""
     return 4 * cfg.seeks + 6 + len(SENSITIVITY_SETTINGS)
@@ -365,15 +381,15 @@ def reproduce(
     """
     cfg = cfg if cfg is not None else ReproduceConfig()
     designs = _designs(cfg)
-    table3 = _monte_carlo(designs, cfg, cfg.seeks, cfg.seed, dict(hdd.RESONANCE), progress)
-    nominal = _nominal_seeks(designs, cfg, **hdd.RESONANCE)
+    table3 = _monte_carlo(designs, cfg, cfg.seeks, cfg.seed, cfg.resonance, progress)
+    nominal = _nominal_seeks(designs, cfg, **cfg.resonance)
     ptc: PerfectTrackingController = designs["ptc"]
     zp: ZeroPhaseController = designs["zpetc"]
     example = {}
     for method in ("PTC", "ZPETC"):
         ff, timing = designs[(method, "A")]
         example[method] = simulate(
-            hdd.actual_plant(),
+            hdd.actual_plant(**cfg.resonance),
             timing,
             feedforward=ff,
             feedback=designs["feedback"].c2,
@@ -396,7 +412,7 @@ def reproduce(
 
     x_star = desired_state(ptc.lifted.plant, hdd.CONDITIONS["A"].trajectory(), te)
     ptc_err = float(np.max(np.abs(r.x_fine[:, 0] - x_star[:, 0])))
-    following = _following(progress)
+    following = _following(cfg, progress)
     sensitivity = _sensitivity(designs, cfg, progress)
     return Reproduction(
         config=cfg,
