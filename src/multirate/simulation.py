@@ -481,29 +481,36 @@ def simulate(
 
     # ---------------------------------------------------------- exogenous per frame
     dy = np.zeros(F) if dist.output is None else _eval_signal(dist.output, t, "output disturbance")
-    m_bar = np.broadcast_to(-dy - Y0, (*batch, F)).copy()  # controller input minus H z
-    if noise is not None:
-        m_bar = m_bar + noise
-    u_bar = np.broadcast_to(U0, (*batch, F, N)) + m_bar[..., None] * SD[:, 0]
+    # controller input m[i] = H z[i] + m_bar[i]; u[i] = U0[i] + S (C_K q[i] + D_K m[i])
+    m_bar = -dy - Y0 if noise is None else noise - dy - Y0  # (..., F)
     dU = None if held is None else np.broadcast_to(held, (*batch, F, N))
 
     if act.is_linear:
-        # closed loop w = [z; q]: one linear recursion driven by known signals
+        # closed loop w = [z; q]: one linear recursion driven by known signals,
+        # w[i+1] = A_cl w[i] + G_u U0[i] + g_m m_bar[i] (+ G_d d_u[i])
         A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
         nw = n_z + q
-        b = np.zeros((*batch, F, nw))
-        b[..., :n_z] = u_bar @ np.swapaxes(Gam, -1, -2)
+        G_u = np.zeros((*Gam.shape[:-2], nw, N))
+        G_u[..., :n_z, :] = Gam
+        g_m = np.concatenate(
+            [(Gam @ SD)[..., 0], np.broadcast_to(K.B[:, 0], (*Gam.shape[:-2], q))], axis=-1
+        )
+        b = (U0 @ np.swapaxes(G_u, -1, -2)) + np.asarray(m_bar)[..., None] * g_m[..., None, :]
+        b = np.broadcast_to(b, (*batch, F, nw))
         if dU is not None:
-            b[..., :n_z] += dU @ np.swapaxes(Gd_full, -1, -2)
-        b[..., n_z:] = m_bar[..., None] * K.B[:, 0]
+            b = b + dU @ np.swapaxes(Gd_full, -1, -2) @ np.eye(n_z, nw)
         w0 = np.concatenate([z0, np.zeros((*batch, q))], axis=-1)
         if stack:
             w = _step_batched(A_cl, w0, b)
         else:
             w, _ = recurse(A_cl, w0, b)
-        zs, qs = w[..., :n_z], w[..., n_z:]
+        zs = w[..., :n_z]
+        # u = U0 + SD m_bar + (SD H_w + [0, SC]) w, with H_w = [H, 0]
+        C_u = np.zeros((*H.shape[:-1], N, nw))
+        C_u[..., :, :n_z] = SD @ H[..., None, :]
+        C_u[..., :, n_z:] = SC
+        U = U0 + np.asarray(m_bar)[..., None] * SD[:, 0] + w @ np.swapaxes(C_u, -1, -2)
         y = (zs @ H[..., None])[..., 0]
-        U = u_bar + y[..., None] * SD[:, 0] + qs @ SC.T
     else:
         zs = np.empty((*batch, F, n_z))
         U = np.empty((*batch, F, N))
@@ -512,7 +519,7 @@ def simulate(
         for i in range(F):
             zs[..., i, :] = z
             yi = np.einsum("...j,...j->...", H, z)
-            m = yi + m_bar[..., i]
+            m = yi + np.broadcast_to(m_bar, (*batch, F))[..., i]
             ui = act.apply(U0[..., i, :] + qk @ SC.T + m[..., None] * SD[:, 0])
             U[..., i, :] = ui
             qk = qk @ K.A.T + m[..., None] * K.B[:, 0]
