@@ -12,6 +12,8 @@ from itertools import pairwise
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from multirate import Trajectory
+
 RTOL = 1e-13
 ATOL = 1e-15
 
@@ -60,3 +62,16 @@ def random_timing_fractions(rng, N, M):
     while M > 1 and np.min(np.diff(nu)) < 0.02:
         nu = np.concatenate([np.sort(rng.uniform(0.05, 0.95, M - 1)), [1.0]])
     return mu, nu
+
+
+class SineTrajectory(Trajectory):
+    """sin(w t) with all its derivatives in closed form (not at rest: a test signal)."""
+
+    def __init__(self, w):
+        self.w = w
+        self.start = 0.0
+        self.smoothness = 50
+
+    def derivatives(self, t, order):
+        t = np.asarray(t, float)
+        return np.array([self.w**k * np.sin(self.w * t + k * np.pi / 2) for k in range(order + 1)])

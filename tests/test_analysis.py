@@ -7,7 +7,6 @@ from multirate import (
     Disturbances,
     FrameTiming,
     Plant,
-    Trajectory,
     design_ptc,
     hdd,
     lift,
@@ -24,6 +23,7 @@ from multirate.analysis import (
     tracking_error,
 )
 from multirate.signals import sinusoid
+from reference import SineTrajectory
 
 T = hdd.SAMPLING_PERIOD
 
@@ -148,15 +148,6 @@ def test_steady_state_profile_matches_long_simulation():
     assert prof.sampled_amplitude == pytest.approx(prof.amplitude[0])
 
 
-class _Sine(Trajectory):
-    def __init__(self, w):
-        self.w, self.start, self.smoothness = w, 0.0, 50
-
-    def derivatives(self, t, order):
-        t = np.asarray(t, float)
-        return np.array([self.w**k * np.sin(self.w * t + k * np.pi / 2) for k in range(order + 1)])
-
-
 def test_ptc_command_response_matches_simulated_sinusoid():
     ptc = design_ptc(hdd.nominal_plant(), hdd.timing())
     f = np.array([500.0, 2000.0, 3500.0])
@@ -165,7 +156,7 @@ def test_ptc_command_response_matches_simulated_sinusoid():
     assert np.all(np.abs(np.abs(g) - 1) < 1e-3)  # with the delay the samples see ~1
     for fi, gi in zip(f, g, strict=True):
         w = 2 * np.pi * fi
-        ff = ptc.feedforward(_Sine(w), 40)
+        ff = ptc.feedforward(SineTrajectory(w), 40)
         late = slice(10, None)
         want = np.imag(gi * np.exp(1j * w * ff.t[late]))
         np.testing.assert_allclose(ff.y0[late], want, atol=1e-9)

@@ -8,7 +8,6 @@ from multirate import (
     Disturbances,
     FrameTiming,
     Plant,
-    Trajectory,
     design_pi_lead,
     design_single_rate_dob,
     design_zpetc,
@@ -20,17 +19,9 @@ from multirate import (
 )
 from multirate.analysis import loop_margins, sinusoidal_steady_state
 from multirate.signals import sinusoid
+from reference import SineTrajectory
 
 T = hdd.SAMPLING_PERIOD
-
-
-class _Sine(Trajectory):
-    def __init__(self, w):
-        self.w, self.start, self.smoothness = w, 0.0, 50
-
-    def derivatives(self, t, order):
-        t = np.asarray(t, float)
-        return np.array([self.w**k * np.sin(self.w * t + k * np.pi / 2) for k in range(order + 1)])
 
 
 # ------------------------------------------------------------------------- ZPETC
@@ -78,7 +69,7 @@ def test_zpetc_sinusoid_comes_out_in_phase_scaled(name):
     z = design_zpetc(plant, period)
     for frac in (0.05, 0.2, 0.4):
         w = 2 * np.pi * frac / period
-        ff = z.feedforward(_Sine(w), 400)
+        ff = z.feedforward(SineTrajectory(w), 400)
         g = z.command_response([frac / period])[0].real
         late = slice(200, 380)
         np.testing.assert_allclose(ff.y0[late], g * np.sin(w * ff.t[late]), atol=1e-8)

@@ -8,7 +8,6 @@ from multirate import (
     FrameTiming,
     Plant,
     SingularDesignError,
-    Trajectory,
     design_ptc,
     desired_state,
     hdd,
@@ -16,20 +15,7 @@ from multirate import (
     sampled_trajectory,
     seek_trajectory,
 )
-from reference import integrate
-
-
-class Sinusoid(Trajectory):
-    """sin(w t) with all derivatives: a test trajectory (not at rest)."""
-
-    def __init__(self, w):
-        self.w = w
-        self.start = 0.0
-        self.smoothness = 50
-
-    def derivatives(self, t, order):
-        t = np.asarray(t, float)
-        return np.array([self.w**k * np.sin(self.w * t + k * np.pi / 2) for k in range(order + 1)])
+from reference import SineTrajectory, integrate
 
 
 def _plant_with_relative_degree_n(rng, n):
@@ -106,7 +92,7 @@ def test_command_response_is_one_at_all_frequencies(delay):
     timing = FrameTiming.uniform(1.0, inputs=4, states=2)
     ptc = design_ptc(plant, timing)
     for f in [0.01, 0.1, 0.25, 0.4, 0.49]:
-        traj = Sinusoid(2 * np.pi * f)
+        traj = SineTrajectory(2 * np.pi * f)
         ff = ptc.feedforward(traj, 40)
         # instants t_i + tau: the frame instants of the plant-side grid (nu_M = 1)
         te = ff.t + delay

@@ -163,27 +163,21 @@ def test_batch_runs_equal_individual_runs():
         )
         np.testing.assert_allclose(batch.y[r], one.y, rtol=1e-11, atol=1e-13)
         np.testing.assert_allclose(batch.e_fine[r], one.e_fine, rtol=1e-11, atol=1e-13)
+
     # seeded noise on one plant: runs differ, reproducibly
-    a = simulate(
-        plants[0],
-        timing,
-        feedforward=ff,
-        feedback=ctrl,
-        runs=4,
-        seed=7,
-        disturbances=Disturbances(noise_std=0.01),
-        fine=None,
-    )
-    b = simulate(
-        plants[0],
-        timing,
-        feedforward=ff,
-        feedback=ctrl,
-        runs=4,
-        seed=7,
-        disturbances=Disturbances(noise_std=0.01),
-        fine=None,
-    )
+    def noisy():
+        return simulate(
+            plants[0],
+            timing,
+            feedforward=ff,
+            feedback=ctrl,
+            runs=4,
+            seed=7,
+            disturbances=Disturbances(noise_std=0.01),
+            fine=None,
+        )
+
+    a, b = noisy(), noisy()
     np.testing.assert_array_equal(a.y, b.y)
     assert not np.allclose(a.y[0], a.y[1])
     assert a.t_fine.size == 0 and a.y_fine.shape == (4, 0)

@@ -20,12 +20,11 @@ from .disturbance import DisturbanceModel
 from .lifting import LiftedPlant, lift
 from .observer import GopinathObserver, gopinath_observer, place
 from .pdr import (
-    DEFAULT_DISTURBANCE_SLOWDOWN,
-    DEFAULT_OBSERVER_SPEEDUP,
-    DEFAULT_REGULATOR_BANDWIDTH,
     MatchContinuous,
     PlaceFramePoles,
-    butterworth_poles,
+    checked_regulator,
+    default_observer_poles,
+    observer_controller,
 )
 from .plant import Plant, as_plant
 from .systems import DiscreteSystem
@@ -131,47 +130,23 @@ def design_single_rate_dob(
     c_d = disturbance.c_cd
     Phi, Gam, H = L.frame_A, L.frame_B[:, 0], L.frame_C[0]
 
-    w_r = 2 * np.pi * DEFAULT_REGULATOR_BANDWIDTH / T
-    if regulator is None:
-        regulator = MatchContinuous(np.full(n, -w_r, dtype=complex))
+    regulator = checked_regulator(regulator, n, T)
     if isinstance(regulator, MatchContinuous):
         plant_poles = np.exp(regulator.poles * T)
-    elif isinstance(regulator, PlaceFramePoles):
-        plant_poles = regulator.poles
     else:
-        raise TypeError(
-            f"regulator must be MatchContinuous or PlaceFramePoles; got {type(regulator).__name__}"
-        )
-    if plant_poles.size != n:
-        raise ValueError(
-            f"regulator needs n = {n} poles (one per plant state); got {plant_poles.size}"
-        )
+        plant_poles = regulator.poles
     K = place(Phi, Gam, np.concatenate([plant_poles, np.zeros(n_w)]))[None, :]
 
     A_a = np.block([[Phi, -np.outer(Gam, c_d)], [np.zeros((q, n_z)), A_d]])
     B_a = np.concatenate([Gam, np.zeros(q)])[:, None]
     C_a = np.concatenate([H, np.zeros(q)])[None, :]
-    if observer is None:
-        obs_s = np.concatenate(
-            [
-                np.full(n - 1, -DEFAULT_OBSERVER_SPEEDUP * w_r, dtype=complex),
-                butterworth_poles(q, w_r / DEFAULT_DISTURBANCE_SLOWDOWN),
-            ]
-        )
-        obs_z = np.concatenate([np.exp(obs_s * T), np.zeros(n_w)])
+    if observer is None:  # as design_pdr, and deadbeat for the inputs in flight
+        obs_z = np.concatenate([default_observer_poles(n, q, T), np.zeros(n_w)])
     else:
         obs_z = np.atleast_1d(np.asarray(observer, dtype=complex))
     obs = gopinath_observer(A_a, B_a, C_a, obs_z)
     F = np.concatenate([-K[0], c_d])[None, :]
-    FC = F @ obs.C_hat
-    Fd = F @ obs.d_hat
-    controller = DiscreteSystem(
-        obs.A_hat + obs.J_hat @ FC,
-        (obs.b_hat + obs.J_hat[:, 0] * Fd[0])[:, None],
-        FC,
-        Fd[:, None],
-        T,
-    )
+    controller = observer_controller(obs, F, T)
     return SingleRateDOB(
         plant=p,
         disturbance=disturbance,

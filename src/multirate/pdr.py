@@ -23,8 +23,12 @@ __all__ = [
     "MatchContinuous",
     "PlaceFramePoles",
     "butterworth_poles",
+    "checked_regulator",
+    "default_observer_poles",
+    "default_regulator",
     "design_pdr",
     "min_norm_place",
+    "observer_controller",
 ]
 
 # Default poles (see design_pdr): a critically damped regulator at this fraction of the
@@ -95,6 +99,81 @@ class PlaceFramePoles:
                 f"frame-rate regulator poles must lie inside the unit circle; got {fmt(p)}"
             )
         object.__setattr__(self, "poles", readonly(p))
+
+
+def default_regulator(n: int, period: float) -> MatchContinuous:
+    """n continuous poles at ``-w_r``, ``w_r = 2 pi DEFAULT_REGULATOR_BANDWIDTH / T``."""
+    return MatchContinuous(np.full(n, -_regulator_bandwidth(period), dtype=complex))
+
+
+def default_observer_poles(n: int, q: int, period: float) -> NDArray[np.complex128]:
+    """Frame-rate observer poles: ``n - 1`` at ``-3 w_r``, Butterworth(q) at ``w_r / 8``."""
+    w_r = _regulator_bandwidth(period)
+    s = np.concatenate(
+        [
+            np.full(n - 1, -DEFAULT_OBSERVER_SPEEDUP * w_r, dtype=complex),
+            butterworth_poles(q, w_r / DEFAULT_DISTURBANCE_SLOWDOWN),
+        ]
+    )
+    return np.exp(s * period)
+
+
+def _regulator_bandwidth(period: float) -> float:
+    return 2 * np.pi * DEFAULT_REGULATOR_BANDWIDTH / period
+
+
+def checked_regulator(
+    regulator: MatchContinuous | PlaceFramePoles | None, n: int, period: float
+) -> MatchContinuous | PlaceFramePoles:
+    """The regulator rule, defaulted and checked (type and number of poles)."""
+    if regulator is None:
+        return default_regulator(n, period)
+    if not isinstance(regulator, MatchContinuous | PlaceFramePoles):
+        raise TypeError(
+            f"regulator must be MatchContinuous or PlaceFramePoles; got {type(regulator).__name__}"
+        )
+    if regulator.poles.size != n:
+        raise ValueError(
+            f"regulator needs n = {n} poles (one per plant state); got {regulator.poles.size}"
+        )
+    return regulator
+
+
+def observer_controller(
+    obs: GopinathObserver,
+    F: NDArray[np.float64],
+    period: float,
+    *,
+    E_x: NDArray[np.float64] | None = None,
+    E_w: NDArray[np.float64] | None = None,
+    S_w: NDArray[np.float64] | None = None,
+    S_u: NDArray[np.float64] | None = None,
+) -> DiscreteSystem:
+    """Eq. (34): ``u = F x_hat`` around a Gopinath observer, as a system ``y -> u``.
+
+    With remembered inputs ``w`` (inputs in flight; ``w[i+1] = S_w w + S_u u``), the
+    observer's known inputs are ``[w; u]`` and the control acts on the predicted
+    state ``E_x x_hat + E_w w``. Without them (the defaults) this is eq. (34) exactly.
+    """
+    na = obs.C_hat.shape[0]
+    E_x = np.eye(na) if E_x is None else E_x
+    n_u = F.shape[0]
+    n_w = 0 if E_w is None else E_w.shape[1]
+    E_w = np.zeros((E_x.shape[0], 0)) if E_w is None else E_w
+    S_w = np.zeros((0, 0)) if S_w is None else S_w
+    S_u = np.zeros((0, n_u)) if S_u is None else S_u
+    J_w, J_u = obs.J_hat[:, :n_w], obs.J_hat[:, n_w:]
+    FC = F @ E_x @ obs.C_hat  # u from the observer state
+    Fd = F @ E_x @ obs.d_hat  # u from y directly
+    Fw = F @ E_w  # u from the remembered inputs
+    qv = obs.A_hat.shape[0]
+    Aq = np.zeros((qv + n_w, qv + n_w))
+    Aq[:qv, :qv] = obs.A_hat + J_u @ FC
+    Aq[:qv, qv:] = J_w + J_u @ Fw
+    Aq[qv:, :qv] = S_u @ FC
+    Aq[qv:, qv:] = S_w + S_u @ Fw
+    Bq = np.concatenate([obs.b_hat + J_u @ Fd, S_u @ Fd])[:, None]
+    return DiscreteSystem(Aq, Bq, np.hstack([FC, Fw]), Fd[:, None], period)
 
 
 @dataclass(frozen=True, eq=False)
@@ -301,64 +380,36 @@ def design_pdr(
     F_d = -Binv @ A_tpd
 
     # ------------------------------------------------------------- regulator
-    w_r = 2 * np.pi * DEFAULT_REGULATOR_BANDWIDTH / T
-    if regulator is None:
-        regulator = MatchContinuous(np.full(n, -w_r, dtype=complex))
+    regulator = checked_regulator(regulator, n, T)
     if isinstance(regulator, MatchContinuous):
-        if regulator.poles.size != n:
-            raise ValueError(
-                f"regulator needs n = {n} poles (one per plant state); got {regulator.poles.size}"
-            )
         k_c = place(p.A, p.B[:, 0], regulator.poles)
         A_cl = p.A - np.outer(p.B[:, 0], k_c)
         E = np.vstack([scipy.linalg.expm(A_cl * nu * T) for nu in t_.nu])
         F_p = Binv @ (E - A_tp)
-    elif isinstance(regulator, PlaceFramePoles):
-        if regulator.poles.size != n:
-            raise ValueError(
-                f"regulator needs n = {n} poles (one per plant state); got {regulator.poles.size}"
-            )
+    else:
         last = slice((M - 1) * n, M * n)
         F_p = min_norm_place(A_tp[last], B_tp[last], regulator.poles)
-    else:
-        raise TypeError(
-            f"regulator must be MatchContinuous or PlaceFramePoles; got {type(regulator).__name__}"
-        )
     F = np.hstack([F_p, F_d])
 
     # ------------------------------------------------------------- observer
     if observer is None:
-        obs_s = np.concatenate(
-            [
-                np.full(n - 1, -DEFAULT_OBSERVER_SPEEDUP * w_r, dtype=complex),
-                butterworth_poles(q, w_r / DEFAULT_DISTURBANCE_SLOWDOWN),
-            ]
-        )
-        obs_z = np.exp(obs_s * T)
+        obs_z = default_observer_poles(n, q, T)
     else:
         obs_z = np.atleast_1d(np.asarray(observer, dtype=complex))
-    n_w = L.n_z - na
     Phi = L.frame_A[:na, :na]
     G = np.hstack([L.frame_A[:na, na:], L.frame_B[:na]])  # known inputs: [w; u]
     obs = gopinath_observer(Phi, G, L.frame_C[:, :na], obs_z)
 
     # ------------------------------------------------------------- eq. (34), with delay
-    E_x, E_w = L.E[:, :na], L.E[:, na:]
-    S_w, S_u = L.frame_A[na:, na:], L.frame_B[na:]
-    J_w, J_u = obs.J_hat[:, :n_w], obs.J_hat[:, n_w:]
-    FC = F @ E_x @ obs.C_hat  # u from the observer state
-    Fd = F @ E_x @ obs.d_hat  # u from y directly
-    Fw = F @ E_w  # u from the remembered inputs
-    qv = obs.A_hat.shape[0]
-    Aq = np.zeros((qv + n_w, qv + n_w))
-    Aq[:qv, :qv] = obs.A_hat + J_u @ FC
-    Aq[:qv, qv:] = J_w + J_u @ Fw
-    Aq[qv:, :qv] = S_u @ FC
-    Aq[qv:, qv:] = S_w + S_u @ Fw
-    Bq = np.concatenate([obs.b_hat + J_u @ Fd, S_u @ Fd])[:, None]
-    Cq = np.hstack([FC, Fw])
-    Dq = Fd[:, None]
-    controller = DiscreteSystem(Aq, Bq, Cq, Dq, T)
+    controller = observer_controller(
+        obs,
+        F,
+        T,
+        E_x=L.E[:, :na],
+        E_w=L.E[:, na:],
+        S_w=L.frame_A[na:, na:],
+        S_u=L.frame_B[na:],
+    )
     return DisturbanceRejectionController(
         plant=p,
         disturbance=disturbance,

@@ -123,20 +123,14 @@ def figure11(rep: Any) -> Any:
         model, kind = key.split(", ")
         ls = "-" if model == "A" else "--"
         lab = f"model ({model}) {kind}"
-        aS.semilogx(
-            lr.freq_hz,
-            20 * np.log10(np.maximum(np.abs(lr.sensitivity), 1e-12)),
-            color=colors[kind],
-            ls=ls,
-            label=lab,
-        )
-        aT.semilogx(
-            lr.freq_hz,
-            20 * np.log10(np.maximum(np.abs(lr.complementary), 1e-12)),
-            color=colors[kind],
-            ls=ls,
-            label=lab,
-        )
+        for axis, values in ((aS, lr.sensitivity), (aT, lr.complementary)):
+            axis.semilogx(
+                lr.freq_hz,
+                20 * np.log10(np.maximum(np.abs(values), 1e-12)),
+                color=colors[kind],
+                ls=ls,
+                label=lab,
+            )
     aS.set(
         title="(a) sensitivity S[z] at the plant output",
         xlabel="frequency [Hz]",
