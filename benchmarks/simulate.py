@@ -43,14 +43,18 @@ def _setup(frames: int):
 
 
 def _loop(plant, timing, ff, c2, noise, fine):
-    """Per-step reference: one frame at a time, one run at a time."""
+    """Per-step reference: one frame at a time, one run at a time.
+
+    It computes the same outputs as the batched call (sampled y and the fine-grid y,
+    through the same precomputed exact output map C Psi); the fine-grid states, which
+    simulate builds only when asked for, are not computed by either.
+    """
     L = mr.lift(plant, timing)
     n = plant.order
-    psi = L.state_map(fine_offsets(L, fine))[:, :n, :] if fine else None
+    out_map = plant.C[0] @ L.state_map(fine_offsets(L, fine))[:, :n, :] if fine else None
     R, F = noise.shape
     y_all = np.empty((R, F))
-    yf_all = np.empty((R, F, psi.shape[0])) if fine else None
-    C = plant.C[0]
+    yf_all = np.empty((R, F, out_map.shape[0])) if fine else None
     for r in range(R):
         z = np.zeros(L.n_z)
         q = np.zeros(c2.order)
@@ -61,7 +65,7 @@ def _loop(plant, timing, ff, c2, noise, fine):
             u = ff.u0[i] + v[0]
             q = c2.A @ q + c2.B[:, 0] * m
             if fine:
-                yf_all[r, i] = (psi @ np.concatenate([z, u])) @ C
+                yf_all[r, i] = out_map @ np.concatenate([z, u])
             y_all[r, i] = y
             z = L.frame_A @ z + L.frame_B @ u
     return y_all, yf_all
