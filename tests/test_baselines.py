@@ -190,3 +190,57 @@ def test_dob_bad_input():
         design_single_rate_dob(hdd.nominal_plant(), T, None)
     with pytest.raises(ValueError, match=r"period must be > 0 s"):
         design_single_rate_dob(hdd.nominal_plant(), 0.0, MODEL_A)
+
+
+# ------------------------------------------------------------ conventional settling
+def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
+    from multirate import design_settling_control
+    from multirate.analysis import seek_time
+    from multirate.simulation import closed_loop_matrix, frame_feedback
+
+    fb = design_pi_lead(hdd.nominal_plant(), T, crossover_hz=400.0, phase_margin_deg=35.0)
+    sc = design_settling_control(hdd.nominal_plant(), T, fb.c2)
+    L = lift(hdd.nominal_plant(), FrameTiming.uniform(T, inputs=1))
+    K, S = frame_feedback(fb.c2, T, 1)
+    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, L.frame_C[0], K, S)
+    lam = np.linalg.eigvals(A_cl)
+    slowest = np.sort(np.abs(lam))[::-1][:2]
+    np.testing.assert_allclose(np.sort(np.abs(sc.cancelled_poles))[::-1], slowest, rtol=1e-9)
+    # with the IVC the error contains none of the cancelled modes: it fits the others exactly
+    ff = sc.feedforward(1.0, 80)
+    sim = simulate(
+        hdd.nominal_plant(),
+        FrameTiming.uniform(T, inputs=1),
+        feedforward=ff,
+        feedback=sc.feedback,
+        feedback_state0=ff.state0,
+        fine=None,
+    )
+    err = 1.0 - sim.pe
+    keep = [p for p in lam if np.min(np.abs(p - sc.cancelled_poles)) > 1e-9]
+    k = np.arange(10, 80)
+    basis = np.column_stack([np.real(p**k) for p in keep] + [np.imag(p**k) for p in keep])
+    resid = err[k] - basis @ np.linalg.lstsq(basis, err[k], rcond=None)[0]
+    assert np.max(np.abs(resid)) < 1e-9
+    st_ivc = seek_time(sim, 1.0, tolerance=hdd.SEEK_TOLERANCE, period=T).sampled_periods
+    no_ivc = simulate(
+        hdd.nominal_plant(),
+        FrameTiming.uniform(T, inputs=1),
+        feedforward=ff,
+        feedback=sc.feedback,
+        fine=None,
+    )
+    st_zero = seek_time(no_ivc, 1.0, tolerance=hdd.SEEK_TOLERANCE, period=T).sampled_periods
+    assert st_ivc < st_zero  # 6 vs 14 T_s measured
+    with pytest.raises(ValueError, match=r"cancel must be at most the controller order 2; got 3"):
+        design_settling_control(hdd.nominal_plant(), T, fb.c2, cancel=3)
+    with pytest.raises(ValueError, match=r"feedback has no states"):
+        design_settling_control(hdd.nominal_plant(), T, -0.01)
+    with pytest.raises(ValueError, match=r"feedback_state0 must be finite with shape \(2,\)"):
+        simulate(
+            hdd.nominal_plant(),
+            FrameTiming.uniform(T, inputs=1),
+            feedforward=ff,
+            feedback=sc.feedback,
+            feedback_state0=[1.0, 2.0, 3.0],
+        )

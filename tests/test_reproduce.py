@@ -25,11 +25,11 @@ def test_writes_every_file(small_run):
         assert (small_run / name).stat().st_size > 100, name
     t3 = json.loads((small_run / "table3.json").read_text())
     for cond in ("A", "B"):
-        for method in ("PTC", "ZPETC"):
+        for method in ("PTC", "ZPETC", "Conventional"):
             entry = t3[cond][method]
             assert {"mean_ms", "mean_Ts", "std_Ts", "paper_ms", "paper_Ts"} <= set(entry)
             assert entry["mean_ms"] == pytest.approx(entry["mean_Ts"] * hdd.SAMPLING_PERIOD * 1e3)
-        assert t3[cond]["Conventional"]["simulated"] is False
+        assert t3[cond]["Conventional"]["approximation"] is True
     assert t3["A"]["PTC"]["paper_Ts"] == 3.17 and t3["B"]["ZPETC"]["paper_Ts"] == 9.57
     report = (small_run / "report.html").read_text()
     for needle in (
@@ -87,6 +87,10 @@ def test_ptc_seeks_faster_on_the_continuous_response(study):
     """
     t = study.table3
     assert t["A"]["PTC"].fine_mean_Ts < t["A"]["ZPETC"].fine_mean_Ts
+    # both feedforward designs beat settling by feedback alone, as in the paper
+    for cond in ("A", "B"):
+        assert t[cond]["ZPETC"].mean_Ts < t[cond]["Conventional"].mean_Ts
+        assert t[cond]["PTC"].mean_Ts < t[cond]["Conventional"].mean_Ts
     no_res = seek_table(ReproduceConfig(seeks=40, resonance={"kappa": 0.0}))
     for cond in ("A", "B"):
         assert no_res[cond]["PTC"].fine_mean_Ts < no_res[cond]["ZPETC"].fine_mean_Ts, cond

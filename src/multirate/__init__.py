@@ -20,6 +20,7 @@ from .pilead import PILeadController, design_pi_lead
 from .plant import Plant
 from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
 from .response import OpenLoopResponse, open_loop_response
+from .settling import SettlingController, SettlingFeedforward, design_settling_control
 from .simulation import Actuator, Disturbances, Feedforward, SimulationResult, simulate
 from .systems import DiscreteSystem
 from .timing import FrameTiming
@@ -53,6 +54,8 @@ __all__ = [
     "ReferenceModelTrajectory",
     "SampledTrajectory",
     "SeekTrajectory",
+    "SettlingController",
+    "SettlingFeedforward",
     "SimulationResult",
     "SingleRateDOB",
     "SingularDesignError",
@@ -63,6 +66,7 @@ __all__ = [
     "design_pdr",
     "design_pi_lead",
     "design_ptc",
+    "design_settling_control",
     "design_single_rate_dob",
     "design_zpetc",
     "desired_state",

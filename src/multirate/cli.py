@@ -116,10 +116,11 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         f"in {time.perf_counter() - start:.1f} s"
     )
     for cond in ("A", "B"):
-        p, z = t3[cond]["PTC"], t3[cond]["ZPETC"]
+        p, z, c = t3[cond]["PTC"], t3[cond]["ZPETC"], t3[cond]["Conventional"]
         print(
             f"  condition {cond}: PTC {p.mean_Ts:.2f} T_s (continuous {p.fine_mean_Ts:.2f}), "
-            f"ZPETC {z.mean_Ts:.2f} T_s (continuous {z.fine_mean_Ts:.2f})"
+            f"ZPETC {z.mean_Ts:.2f} T_s (continuous {z.fine_mean_Ts:.2f}), "
+            f"conventional {c.mean_Ts:.2f} T_s"
         )
     return 0
 

@@ -39,19 +39,20 @@ def table3_dict(rep: Reproduction) -> dict[str, Any]:
     Each simulated entry has the sampled seek time (``mean_ms``, ``mean_Ts``,
     ``std_Ts``: what the drive sees, comparable to the experiment), the continuous one
     (``fine_*``), the settled fraction and the paper's values (``paper_ms``,
-    ``paper_Ts``). "Conventional" (mode switching with initial value compensation) is
-    not simulated; only the paper's numbers are given.
+    ``paper_Ts``). "Conventional" is this project's approximation of the paper's mode
+    switching with initial value compensation (:mod:`multirate.settling`), marked
+    ``"approximation": true``.
     """
     out: dict[str, Any] = {}
     for cond in ("A", "B"):
         out[cond] = {}
-        for method in ("PTC", "ZPETC"):
+        for method in ("PTC", "ZPETC", "Conventional"):
             d = rep.table3[cond][method].as_dict()
             ms, ts = hdd.PAPER_TABLE3[cond][method]
             d.update({"paper_ms": ms, "paper_Ts": ts})
+            if method == "Conventional":
+                d["approximation"] = True
             out[cond][method] = d
-        ms, ts = hdd.PAPER_TABLE3[cond]["Conventional"]
-        out[cond]["Conventional"] = {"simulated": False, "paper_ms": ms, "paper_Ts": ts}
     return out
 
 
@@ -61,21 +62,6 @@ def _rows(rep: Reproduction) -> list[list[str]]:
     for cond in ("A", "B"):
         for method in ("PTC", "ZPETC", "Conventional"):
             d = t3[cond][method]
-            if method == "Conventional":
-                rows.append(
-                    [
-                        cond,
-                        method,
-                        "-",
-                        "-",
-                        "-",
-                        "-",
-                        "-",
-                        f"{d['paper_ms']:.4g}",
-                        f"{d['paper_Ts']:.3g}",
-                    ]
-                )
-                continue
             rows.append(
                 [
                     cond,
@@ -280,6 +266,7 @@ def _report_html(rep: Reproduction, res: dict[str, Any]) -> str:
     seek_err = {m: float(np.max(np.abs(sim.e_fine))) for m, sim in rep.example.items()}
     no_res_sentence = _no_resonance_sentence(rep)
     quant_sentence = _quantization_sentence(rep)
+    cancelled = ", ".join(f"{abs(p):.3f}" for p in rep.settling.cancelled_poles)
     zeros_kept = ", ".join(f"{z.real:.2f}" for z in rep.zpetc.zeros_kept) or "none"
     css = (
         "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
@@ -314,6 +301,8 @@ response {A["PTC"]["fine_mean_Ts"]:.2f} vs {A["ZPETC"]["fine_mean_Ts"]:.2f} T_s
 {B["ZPETC"]["mean_Ts"]:.2f} T_s at the samples ({verdict("B", "mean_Ts")}); continuous
 {B["PTC"]["fine_mean_Ts"]:.2f} vs {B["ZPETC"]["fine_mean_Ts"]:.2f} T_s
 ({verdict("B", "fine_mean_Ts")}). Paper: 8.66 vs 9.57 T_s.</li>
+<li><b>Conventional settling control</b> (approximation): {A["Conventional"]["mean_Ts"]:.2f} T_s
+for A and {B["Conventional"]["mean_Ts"]:.2f} T_s for B at the samples; paper 4.14 and 14.0 T_s.</li>
 <li><b>Following mode:</b> with model (A) the multirate controllers leave
 {_fmt(fol["A, N=2"]["evaluation_instants"])} (N = 2) and
 {_fmt(fol["A, N=4"]["evaluation_instants"])} (N = 4) trk of steady-state error at their
@@ -334,7 +323,12 @@ A: PTC {nf["A"]["PTC"]["sampled_Ts"]:.0f} / {nf["A"]["PTC"]["fine_Ts"]:.2f}, ZPE
 {nf["A"]["ZPETC"]["sampled_Ts"]:.0f} / {nf["A"]["ZPETC"]["fine_Ts"]:.2f};
 B: PTC {nf["B"]["PTC"]["sampled_Ts"]:.0f} / {nf["B"]["PTC"]["fine_Ts"]:.2f}, ZPETC
 {nf["B"]["ZPETC"]["sampled_Ts"]:.0f} / {nf["B"]["ZPETC"]["fine_Ts"]:.2f}.
-The conventional mode-switching controller of the paper is not simulated.</p>
+"Conventional" is an approximation of the paper's mode-switching settling control
+(Yamaguchi, Numasato &amp; Hirai, 1998): the same feedback from the start of the seek, with no
+feedforward, and initial value compensation that cancels its {len(rep.settling.cancelled_poles)}
+slowest closed-loop modes (poles {cancelled});
+the original also has a seeking-mode controller and an optimized switching point, which matter
+most for short seeks (see <code>multirate.settling</code>).</p>
 
 <h2>Fig. 8: 1-track seek</h2>
 <img src="fig8.png" alt="Fig. 8">

@@ -7,7 +7,9 @@ Everything here is computation; :mod:`multirate.plotting` draws the figures and
   resonance of NOTES.md, varied from drive to drive (:class:`multirate.hdd.PlantVariation`);
 * white measurement noise of ``noise`` trk at the samples;
 * the same single-rate PI-lead feedback for PTC and ZPETC, tuned on the nominal
-  delayed plant to ``feedback_crossover_hz`` and ``feedback_phase_margin_deg``;
+  delayed plant to ``feedback_crossover_hz`` and ``feedback_phase_margin_deg``; the
+  "conventional" settling control switches into the same feedback at the start of the
+  seek with initial value compensation (:mod:`multirate.settling`);
 * seek time as in NOTES.md, on the fine grid and on the samples.
 """
 
@@ -32,6 +34,7 @@ from .dob import design_single_rate_dob
 from .pdr import design_pdr
 from .pilead import PILeadController, design_pi_lead
 from .ptc import PerfectTrackingController, design_ptc
+from .settling import SettlingController, design_settling_control
 from .signals import sinusoid
 from .simulation import Disturbances, SimulationResult, simulate
 from .zpetc import ZeroPhaseController, design_zpetc
@@ -131,6 +134,7 @@ class Reproduction:
     feedback: PILeadController
     ptc: PerfectTrackingController
     zpetc: ZeroPhaseController
+    settling: SettlingController
     table3: dict[str, dict[str, SeekStats]]
     nominal_seek_Ts: dict[str, dict[str, dict[str, float]]]
     example: dict[str, SimulationResult]  # condition A, actual plant, no noise
@@ -163,6 +167,7 @@ def _seek_batch(
         disturbances=Disturbances(noise_std=noise),
         seed=rng,
         fine=fine,
+        feedback_state0=getattr(ff, "state0", None),
     )
     st = seek_time(sim, cond.amplitude, tolerance=hdd.SEEK_TOLERANCE, period=hdd.SAMPLING_PERIOD)
     return np.atleast_1d(st.sampled_s), np.atleast_1d(st.fine_s)
@@ -195,12 +200,20 @@ def _designs(cfg: ReproduceConfig) -> dict[Any, Any]:
     )
     ptc = design_ptc(nominal, hdd.timing())
     zp = design_zpetc(nominal, T)
-    out: dict[Any, Any] = {"feedback": feedback, "ptc": ptc, "zpetc": zp}
+    settling = design_settling_control(nominal, T, feedback.c2)
+    out: dict[Any, Any] = {"feedback": feedback, "ptc": ptc, "zpetc": zp, "settling": settling}
     for name, cond in hdd.CONDITIONS.items():
         traj = cond.trajectory()
         out[("PTC", name)] = (ptc.feedforward(traj, cfg.seek_frames), hdd.timing())
         out[("ZPETC", name)] = (zp.feedforward(traj, cfg.seek_frames + 1), hdd.timing(inputs=1))
+        out[("Conventional", name)] = (
+            settling.feedforward(cond.amplitude, cfg.seek_frames),
+            hdd.timing(inputs=1),
+        )
     return out
+
+
+METHODS = ("PTC", "ZPETC", "Conventional")
 
 
 def _monte_carlo(
@@ -210,11 +223,12 @@ def _monte_carlo(
     seed: int,
     resonance: dict[str, float],
     progress: Progress | None,
+    methods: tuple[str, ...] = METHODS,
 ) -> dict[str, dict[str, SeekStats]]:
     table: dict[str, dict[str, SeekStats]] = {}
     for name, cond in hdd.CONDITIONS.items():
         table[name] = {}
-        for method in ("PTC", "ZPETC"):
+        for method in methods:
             # the same drives and noise realizations for both methods (paired comparison)
             rng_plants = np.random.default_rng([seed, ord(name)])
             rng_noise = np.random.default_rng([seed, ord(name), 7])
@@ -241,7 +255,7 @@ def _nominal_seeks(designs: dict[Any, Any], cfg: ReproduceConfig, **resonance: f
     plant = hdd.actual_plant(**resonance)
     for name, cond in hdd.CONDITIONS.items():
         out[name] = {}
-        for method in ("PTC", "ZPETC"):
+        for method in METHODS:
             s, f = _seek_batch(method, [plant], cond, designs, cfg, np.random.default_rng(0), 0.0)
             T = hdd.SAMPLING_PERIOD
             out[name][method] = {"sampled_Ts": float(s[0] / T), "fine_Ts": float(f[0] / T)}
@@ -340,7 +354,7 @@ def _sensitivity(designs: dict[Any, Any], cfg: ReproduceConfig, progress: Progre
     seeks = min(cfg.sensitivity_seeks, cfg.seeks)
     for change in SENSITIVITY_SETTINGS:
         resonance = {**cfg.resonance, **change}
-        table = _monte_carlo(designs, cfg, seeks, cfg.seed + 1, resonance, None)
+        table = _monte_carlo(designs, cfg, seeks, cfg.seed + 1, resonance, None, ("PTC", "ZPETC"))
         rows.append(
             {
                 "change": change,
@@ -364,7 +378,7 @@ def seek_table(cfg: ReproduceConfig | None = None) -> dict[str, dict[str, SeekSt
 
 def progress_total(cfg: ReproduceConfig) -> int:
     """Number of progress steps :func:`reproduce` reports."""
-    return 4 * cfg.seeks + 6 + len(SENSITIVITY_SETTINGS)
+    return 2 * len(METHODS) * cfg.seeks + 6 + len(SENSITIVITY_SETTINGS)
 
 
 def reproduce(
@@ -419,6 +433,7 @@ def reproduce(
         feedback=designs["feedback"],
         ptc=ptc,
         zpetc=zp,
+        settling=designs["settling"],
         table3=table3,
         nominal_seek_Ts=nominal,
         example=example,

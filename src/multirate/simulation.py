@@ -271,6 +271,7 @@ def simulate(
     runs: int | None = None,
     seed: int | np.random.Generator | None = None,
     x0: ArrayLike | None = None,
+    feedback_state0: ArrayLike | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data loop exactly, for one run or a batch of runs.
 
@@ -309,6 +310,9 @@ def simulate(
     x0 : array_like, shape (n,) or (R, n), optional
         True plant state at the first frame instant (default: at rest); no inputs
         are in flight then.
+    feedback_state0 : array_like, shape (q,) or (R, q), optional
+        Initial state of the feedback controller (default zero), e.g. the initial
+        value compensation of a mode switch (:func:`multirate.design_settling_control`).
 
     Returns
     -------
@@ -478,6 +482,15 @@ def simulate(
     K, S = frame_feedback(feedback, T, N)
     SC, SD = S @ K.C, S @ K.D  # (N, q), (N, 1)
     q = K.order
+    q0 = np.zeros((*batch, q))
+    if feedback_state0 is not None:
+        Q0 = np.asarray(feedback_state0, dtype=float)
+        if Q0.shape[-1:] != (q,) or not np.all(np.isfinite(Q0)):
+            raise ValueError(
+                f"feedback_state0 must be finite with shape ({q},) or (runs, {q}) for a "
+                f"controller of order {q}; got shape {Q0.shape}"
+            )
+        q0 = np.broadcast_to(Q0, (*batch, q)).copy()
 
     # ---------------------------------------------------------- exogenous per frame
     dy = np.zeros(F) if dist.output is None else _eval_signal(dist.output, t, "output disturbance")
@@ -499,7 +512,7 @@ def simulate(
         b = np.broadcast_to(b, (*batch, F, nw))
         if dU is not None:
             b = b + dU @ np.swapaxes(Gd_full, -1, -2) @ np.eye(n_z, nw)
-        w0 = np.concatenate([z0, np.zeros((*batch, q))], axis=-1)
+        w0 = np.concatenate([z0, q0], axis=-1)
         if stack:
             w = _step_batched(A_cl, w0, b)
         else:
@@ -515,7 +528,7 @@ def simulate(
         zs = np.empty((*batch, F, n_z))
         U = np.empty((*batch, F, N))
         z = z0.copy()
-        qk = np.zeros((*batch, q))
+        qk = q0.copy()
         for i in range(F):
             zs[..., i, :] = z
             yi = np.einsum("...j,...j->...", H, z)

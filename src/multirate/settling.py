@@ -1,0 +1,173 @@
+"""Conventional settling control: mode switching with initial value compensation.
+
+A documented approximation of the third seeking baseline of the paper's Table 3
+(Yamaguchi, Numasato & Hirai, 1998). The original switches from a seeking-mode
+controller to the following-mode controller near the target and sets the following
+controller's initial state ("initial value compensation", IVC) so that the slow
+closed-loop modes are not excited by the switch. For the paper's short seeks (1 and 6
+tracks) this module switches at the start of the seek: the following-mode feedback
+regulates the whole distance, with no feedforward, and the IVC chooses the
+controller's initial state to cancel the residues of its slowest closed-loop modes.
+What is left out: the seeking-mode controller and the optimization of the switching
+instant and conditions, which the original designs for longer seeks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._validation import check_integer, check_scalar, readonly
+from .lifting import lift
+from .plant import Plant, as_plant
+from .simulation import closed_loop_matrix, frame_feedback
+from .systems import DiscreteSystem
+from .timing import FrameTiming
+
+__all__ = ["SettlingController", "SettlingFeedforward", "design_settling_control"]
+
+
+@dataclass(frozen=True, eq=False)
+class SettlingFeedforward:
+    """A seek by settling control: reference step and initial controller state.
+
+    Attributes
+    ----------
+    t : ndarray, shape (F,)
+        Sampling instants from ``t = 0``.
+    u0 : ndarray, shape (F, 1)
+        Zero: there is no feedforward input.
+    y0 : ndarray, shape (F,)
+        The target, from ``t = 0`` on.
+    state0 : ndarray, shape (q,)
+        Initial controller state (IVC); pass as ``feedback_state0`` to
+        :func:`multirate.simulate`.
+    """
+
+    t: NDArray[np.float64]
+    u0: NDArray[np.float64]
+    y0: NDArray[np.float64]
+    state0: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class SettlingController:
+    """Mode-switching settling control with IVC; see :func:`design_settling_control`.
+
+    Attributes
+    ----------
+    plant : Plant
+    period : float
+    feedback : DiscreteSystem
+        The following-mode controller, paper sign (``u = C2 (y - y0)``).
+    ivc : ndarray, shape (q,)
+        Initial controller state per unit of seek distance.
+    cancelled_poles : ndarray
+        Closed-loop poles whose residues the IVC cancels.
+    """
+
+    plant: Plant
+    period: float
+    feedback: DiscreteSystem
+    ivc: NDArray[np.float64]
+    cancelled_poles: NDArray[np.complex128]
+
+    def feedforward(self, amplitude: float, samples: int) -> SettlingFeedforward:
+        """The seek of ``amplitude`` over ``samples`` sampling periods from ``t = 0``."""
+        a = check_scalar("amplitude", amplitude)
+        k = check_integer("samples", samples, minimum=1)
+        return SettlingFeedforward(
+            t=readonly(np.arange(k) * self.period),
+            u0=readonly(np.zeros((k, 1))),
+            y0=readonly(np.full(k, a)),
+            state0=readonly(self.ivc * a),
+        )
+
+    def to_control(self) -> Any:
+        """The following-mode feedback as ``control.StateSpace``."""
+        return self.feedback.to_control()
+
+
+def design_settling_control(
+    plant: Any, period: float, feedback: Any, *, cancel: int | None = None
+) -> SettlingController:
+    """Initial value compensation for a mode switch into ``feedback`` at the seek start.
+
+    Parameters
+    ----------
+    plant : Plant or python-control system
+        Design plant (with delay), sampled at ``period``.
+    period : float
+        Sampling period (s); the controller is single-rate.
+    feedback : DiscreteSystem or python-control system
+        Following-mode controller at ``period``, paper sign (e.g. ``PILeadController.c2``).
+    cancel : int, optional
+        Real dimensions of slow modes to cancel (default: the controller order, the
+        number of free initial states).
+
+    Notes
+    -----
+    For a seek of distance ``A`` the loop starts with the plant at rest at 0 and the
+    reference at ``A``; its state relative to the final equilibrium, ``w0 - w_ss``, is
+    a sum of closed-loop modes. The initial controller state ``q0`` is solved so that
+    the components of ``w0 - w_ss`` along the left eigenvectors of the slowest modes
+    vanish (a complex pair counts as two real conditions). It scales with ``A``.
+
+    Examples
+    --------
+    >>> from multirate import design_pi_lead, design_settling_control, hdd
+    >>> fb = design_pi_lead(hdd.nominal_plant(), hdd.SAMPLING_PERIOD, crossover_hz=400.0,
+    ...                     phase_margin_deg=35.0)
+    >>> sc = design_settling_control(hdd.nominal_plant(), hdd.SAMPLING_PERIOD, fb.c2)
+    >>> sc.ivc.shape
+    (2,)
+    """
+    p = as_plant(plant).require_siso()
+    T = check_scalar("period", period, positive=True, unit="s")
+    timing = FrameTiming.uniform(T, inputs=1)
+    L = lift(p, timing)
+    K, S = frame_feedback(feedback, T, 1)
+    q, n_z = K.order, L.n_z
+    if q == 0:
+        raise ValueError("feedback has no states: there is no initial value to compensate")
+    k = q if cancel is None else check_integer("cancel", cancel, minimum=1)
+    if k > q:
+        raise ValueError(f"cancel must be at most the controller order {q}; got {k}")
+    H = L.frame_C[0]
+    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, H, K, S)
+    # unit seek: reference 1, so the controller input is y - 1 (m_bar = -1)
+    b = np.concatenate([(L.frame_B @ (S @ K.D))[:, 0] * -1.0, K.B[:, 0] * -1.0])
+    w_ss = np.linalg.solve(np.eye(n_z + q) - A_cl, b)
+    lam, V = np.linalg.eig(A_cl)
+    left = np.linalg.inv(V)
+    order = np.argsort(-np.abs(lam))
+    rows: list[NDArray[np.float64]] = []
+    picked: list[complex] = []
+    for j in order:
+        need = 1 if abs(lam[j].imag) < 1e-12 else 2
+        if lam[j].imag < -1e-12:
+            continue  # its conjugate carries the same conditions
+        if len(rows) + need > k:
+            continue
+        lj = left[j]
+        rows.append(lj.real)
+        picked.append(complex(lam[j]))
+        if need == 2:
+            rows.append(lj.imag)
+            picked.append(complex(np.conj(lam[j])))
+        if len(rows) == k:
+            break
+    R = np.array(rows)
+    # components of (w0 - w_ss) along the slow modes: R [0 - z_ss; q0 - q_ss] = 0
+    rhs = R[:, :n_z] @ w_ss[:n_z] - R[:, n_z:] @ (-w_ss[n_z:])
+    q0 = np.linalg.lstsq(R[:, n_z:], rhs, rcond=None)[0]
+    return SettlingController(
+        plant=p,
+        period=T,
+        feedback=K,
+        ivc=readonly(q0),
+        cancelled_poles=readonly(np.array(picked)),
+    )
