@@ -196,7 +196,7 @@ def test_dob_bad_input():
 def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
     from multirate import design_settling_control
     from multirate.analysis import seek_time
-    from multirate.simulation import closed_loop_matrix, frame_feedback
+    from multirate.loop import closed_loop_matrix, frame_feedback
 
     fb = design_pi_lead(hdd.nominal_plant(), T, crossover_hz=400.0, phase_margin_deg=35.0)
     sc = design_settling_control(hdd.nominal_plant(), T, fb.c2)

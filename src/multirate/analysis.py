@@ -14,9 +14,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_vector, check_integer, check_scalar, readonly
 from .lifting import lift
+from .loop import closed_loop_matrix, frame_feedback
 from .plant import as_plant
 from .response import fine_offsets
-from .simulation import SimulationResult, closed_loop_matrix, frame_feedback
+from .simulation import SimulationResult
 from .timing import FrameTiming, _ensure_timing
 
 __all__ = [

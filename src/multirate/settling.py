@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 
 from ._validation import check_integer, check_scalar, readonly
 from .lifting import lift
+from .loop import closed_loop_matrix, frame_feedback
 from .plant import Plant, as_plant
-from .simulation import closed_loop_matrix, frame_feedback
 from .systems import DiscreteSystem
 from .timing import FrameTiming
 

@@ -21,10 +21,10 @@ from ._validation import as_vector, check_integer, check_scalar, fmt
 from .discretize import held_input_gains
 from .disturbance import DisturbanceModel, augment
 from .lifting import LiftedPlant, lift
+from .loop import frame_feedback, run_linear, run_stepwise
 from .plant import Plant, as_plant
-from .response import fine_offsets, recurse
+from .response import fine_offsets
 from .signals import Signal
-from .systems import DiscreteSystem, as_discrete
 from .timing import FrameTiming, _ensure_timing
 from .trajectory import Trajectory
 
@@ -33,8 +33,6 @@ __all__ = [
     "Disturbances",
     "Feedforward",
     "SimulationResult",
-    "closed_loop_matrix",
-    "frame_feedback",
     "simulate",
 ]
 
@@ -480,7 +478,6 @@ def simulate(
 
     # ---------------------------------------------------------- controller
     K, S = frame_feedback(feedback, T, N)
-    SC, SD = S @ K.C, S @ K.D  # (N, q), (N, 1)
     q = K.order
     q0 = np.zeros((*batch, q))
     if feedback_state0 is not None:
@@ -498,48 +495,11 @@ def simulate(
     m_bar = -dy - Y0 if noise is None else noise - dy - Y0  # (..., F)
     dU = None if held is None else np.broadcast_to(held, (*batch, F, N))
 
+    Gd_z = None if dU is None else Gd_full
     if act.is_linear:
-        # closed loop w = [z; q]: one linear recursion driven by known signals,
-        # w[i+1] = A_cl w[i] + G_u U0[i] + g_m m_bar[i] (+ G_d d_u[i])
-        A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
-        nw = n_z + q
-        G_u = np.zeros((*Gam.shape[:-2], nw, N))
-        G_u[..., :n_z, :] = Gam
-        g_m = np.concatenate(
-            [(Gam @ SD)[..., 0], np.broadcast_to(K.B[:, 0], (*Gam.shape[:-2], q))], axis=-1
-        )
-        b = (U0 @ np.swapaxes(G_u, -1, -2)) + np.asarray(m_bar)[..., None] * g_m[..., None, :]
-        b = np.broadcast_to(b, (*batch, F, nw))
-        if dU is not None:
-            b = b + dU @ np.swapaxes(Gd_full, -1, -2) @ np.eye(n_z, nw)
-        w0 = np.concatenate([z0, q0], axis=-1)
-        if stack:
-            w = _step_batched(A_cl, w0, b)
-        else:
-            w, _ = recurse(A_cl, w0, b)
-        zs = w[..., :n_z]
-        # u = U0 + SD m_bar + (SD H_w + [0, SC]) w, with H_w = [H, 0]
-        C_u = np.zeros((*H.shape[:-1], N, nw))
-        C_u[..., :, :n_z] = SD @ H[..., None, :]
-        C_u[..., :, n_z:] = SC
-        U = U0 + np.asarray(m_bar)[..., None] * SD[:, 0] + w @ np.swapaxes(C_u, -1, -2)
-        y = (zs @ H[..., None])[..., 0]
+        zs, U, y = run_linear(Phi, Gam, H, K, S, U0, m_bar, dU, Gd_z, z0, q0, batch, stack)
     else:
-        zs = np.empty((*batch, F, n_z))
-        U = np.empty((*batch, F, N))
-        z = z0.copy()
-        qk = q0.copy()
-        for i in range(F):
-            zs[..., i, :] = z
-            yi = np.einsum("...j,...j->...", H, z)
-            m = yi + np.broadcast_to(m_bar, (*batch, F))[..., i]
-            ui = act.apply(U0[..., i, :] + qk @ SC.T + m[..., None] * SD[:, 0])
-            U[..., i, :] = ui
-            qk = qk @ K.A.T + m[..., None] * K.B[:, 0]
-            z = np.einsum("...ij,...j->...i", Phi, z) + np.einsum("...ij,...j->...i", Gam, ui)
-            if dU is not None:
-                z = z + np.einsum("...ij,...j->...i", Gd_full, dU[..., i, :])
-        y = np.einsum("...j,...fj->...f", H, zs)
+        zs, U, y = run_stepwise(Phi, Gam, H, K, S, U0, m_bar, dU, Gd_z, z0, q0, batch, act.apply)
 
     y_meas = y - dy + (0.0 if noise is None else noise)
     y_ref = np.zeros(F) if reference is None else _eval_signal(reference, t, "reference")
@@ -553,41 +513,7 @@ def simulate(
         y_fine = np.zeros((*batch, 0))
     else:
         s = _fine_grid(L0, fine)
-        Kf = s.size
-        # x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]: one matrix for all offsets, so the
-        # fine grid of every frame and run is a single matrix product
-        psi = per_plant(lambda L: L.state_map(s)[:, :n, :])  # (..., K, n, n_z + N)
-        parts = [zs, U]
-        if dU is not None:
-            gd = per_plant(
-                lambda L: held_input_gains(
-                    L.plant.A,
-                    -L.plant.B,
-                    mu[:-1] * T,
-                    mu[1:] * T,
-                    np.column_stack([np.zeros_like(s), s]),
-                )[:, :n, :]
-            )
-            psi = np.concatenate([psi, gd], axis=-1)
-            parts.append(dU)
-        fine_vectors = np.concatenate(parts, axis=-1)  # (..., F, m)
-        fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], psi.shape[-1], Kf * n)
-        out_map = np.einsum("...kam,a->...mk", psi, plants[0].C[0])  # (..., m, K)
-        if stack:
-            y_fine = (fine_vectors @ out_map).reshape(*batch, F * Kf)
-        else:  # GEMMs over all frames, a block of runs at a time (bounded temporaries)
-            m = fine_vectors.shape[-1]
-            y_fine = np.empty((*batch, F * Kf))
-            flat_v = fine_vectors.reshape(-1, F, m)
-            flat_y = y_fine.reshape(-1, F, Kf)
-            block = max(1, _BLOCK_ROWS // F)
-            for r0 in range(0, flat_v.shape[0], block):
-                r1 = min(r0 + block, flat_v.shape[0])
-                np.matmul(
-                    flat_v[r0:r1].reshape(-1, m),
-                    out_map,
-                    out=flat_y[r0:r1].reshape(-1, Kf),
-                )
+        fine_vectors, fine_map, y_fine = _fine_outputs(lifted, s, n, zs, U, dU, batch)
         t_fine = (t[:, None] + s[None, :]).reshape(-1)
         if dist.output is not None:
             dy_fine = _frozen(_eval_signal(dist.output, t_fine, "output"))
@@ -637,57 +563,54 @@ def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
     return arr
 
 
-def frame_feedback(
-    feedback: Any, period: float, N: int
-) -> tuple[DiscreteSystem, NDArray[np.float64]]:
-    """The feedback as a frame-rate system and its output map ``S`` onto the N inputs.
+def _fine_outputs(
+    lifted: list[LiftedPlant],
+    s: NDArray[np.float64],
+    n: int,
+    zs: NDArray[np.float64],
+    U: NDArray[np.float64],
+    dU: NDArray[np.float64] | None,
+    batch: tuple[int, ...],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Fine-grid output, and what the lazy fine-grid state needs.
 
-    A one-output (single-rate) controller drives all inputs: ``S = ones((N, 1))``.
-    ``None`` is no feedback (a zero gain).
+    ``x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]``: one matrix for all offsets, so the
+    fine grid of every frame and run is a single matrix product. Returns the frame
+    vectors, the state map (for ``x_fine``) and ``y_fine``.
     """
-    if feedback is None:
-        return as_discrete(0.0, "feedback", dt=period), np.ones((N, 1))
-    K = as_discrete(feedback, "feedback", dt=period)
-    if K.n_inputs != 1 or K.n_outputs not in (1, N):
-        raise ValueError(
-            f"feedback must have 1 input (the measured output) and 1 or N = {N} outputs; got "
-            f"{K.n_inputs} inputs and {K.n_outputs} outputs"
+    stack = len(lifted) > 1
+    mu, T = lifted[0].timing.mu, lifted[0].period
+
+    def per_plant(fn: Callable[[LiftedPlant], NDArray[np.float64]]) -> NDArray[np.float64]:
+        return np.stack([fn(L) for L in lifted]) if stack else fn(lifted[0])
+
+    F, Kf = zs.shape[-2], s.size
+    psi = per_plant(lambda L: L.state_map(s)[:, :n, :])  # (..., K, n, n_z + N)
+    parts = [zs, U]
+    if dU is not None:
+        window = np.column_stack([np.zeros_like(s), s])
+        gd = per_plant(
+            lambda L: held_input_gains(L.plant.A, -L.plant.B, mu[:-1] * T, mu[1:] * T, window)[
+                :, :n, :
+            ]
         )
-    return K, (np.ones((N, 1)) if K.n_outputs == 1 else np.eye(N))
-
-
-def closed_loop_matrix(
-    Phi: NDArray[np.float64],
-    Gam: NDArray[np.float64],
-    H: NDArray[np.float64],
-    K: DiscreteSystem,
-    S: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """State matrix of the frame-rate loop ``u = S (C_K q + D_K y)`` around ``(Phi, Gam, H)``.
-
-    The state is ``[z; q]`` (plant frame state, controller state); leading batch
-    dimensions of ``Phi``, ``Gam`` and ``H`` are kept.
-    """
-    n_z, q = Phi.shape[-1], K.order
-    A_cl = np.zeros((*Phi.shape[:-2], n_z + q, n_z + q))
-    A_cl[..., :n_z, :n_z] = Phi + Gam @ (S @ K.D) @ H[..., None, :]
-    A_cl[..., :n_z, n_z:] = Gam @ (S @ K.C)
-    A_cl[..., n_z:, :n_z] = K.B @ H[..., None, :]
-    A_cl[..., n_z:, n_z:] = K.A
-    return A_cl
-
-
-def _step_batched(
-    A: NDArray[np.float64], w0: NDArray[np.float64], b: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """``w[i+1] = A_r w[i] + b[i]`` with one matrix per run (shape (R, q, q))."""
-    F = b.shape[-2]
-    w = np.empty_like(b)
-    x = np.array(w0, dtype=float)
-    for i in range(F):
-        w[:, i, :] = x
-        x = np.einsum("rij,rj->ri", A, x) + b[:, i, :]
-    return w
+        psi = np.concatenate([psi, gd], axis=-1)
+        parts.append(dU)
+    vectors = np.concatenate(parts, axis=-1)  # (..., F, m)
+    fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], psi.shape[-1], Kf * n)
+    out_map = np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])  # (..., m, K)
+    if stack:
+        return vectors, fine_map, (vectors @ out_map).reshape(*batch, F * Kf)
+    # GEMMs over all frames, a block of runs at a time (bounded temporaries)
+    m = vectors.shape[-1]
+    y_fine = np.empty((*batch, F * Kf))
+    flat_v = vectors.reshape(-1, F, m)
+    flat_y = y_fine.reshape(-1, F, Kf)
+    block = max(1, _BLOCK_ROWS // F)
+    for r0 in range(0, flat_v.shape[0], block):
+        r1 = min(r0 + block, flat_v.shape[0])
+        np.matmul(flat_v[r0:r1].reshape(-1, m), out_map, out=flat_y[r0:r1].reshape(-1, Kf))
+    return vectors, fine_map, y_fine
 
 
 def _eval_signal(sig: Any, t: NDArray[np.float64], name: str) -> NDArray[np.float64]:
