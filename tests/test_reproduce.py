@@ -45,7 +45,7 @@ def test_writes_every_file(small_run):
     ):
         assert needle in report
     assert "| A | PTC |" in (small_run / "table3.md").read_text()
-    assert (small_run / "table3.csv").read_text().count("\n") == 7
+    assert (small_run / "table3.csv").read_text().count("\n") == 9  # header + 2 x 4 methods
     assert not list(small_run.parent.glob(".results.partial-*"))
 
 
@@ -91,6 +91,9 @@ def test_ptc_seeks_faster_on_the_continuous_response(study):
     for cond in ("A", "B"):
         assert t[cond]["ZPETC"].mean_Ts < t[cond]["Conventional"].mean_Ts
         assert t[cond]["PTC"].mean_Ts < t[cond]["Conventional"].mean_Ts
+    # PTC designed on the resonant model removes the ringing that costs condition B
+    assert t["B"]["PTC, resonance model"].fine_mean_Ts < t["B"]["PTC"].fine_mean_Ts
+    assert t["B"]["PTC, resonance model"].fine_mean_Ts < t["B"]["ZPETC"].fine_mean_Ts
     no_res = seek_table(ReproduceConfig(seeks=40, resonance={"kappa": 0.0}))
     for cond in ("A", "B"):
         assert no_res[cond]["PTC"].fine_mean_Ts < no_res[cond]["ZPETC"].fine_mean_Ts, cond

@@ -94,10 +94,16 @@ def test_desired_state_uses_observability():
 
 
 def test_desired_state_errors():
-    with pytest.raises(ValueError, match=r"relative degree 1 < order 2 \(finite zeros"):
-        desired_state(Plant.from_tf([1.0, 1.0], [1.0, 2.0, 3.0]), seek_trajectory(1, 1), [0.0])
-    with pytest.raises(ValueError, match=r"relative degree 2 < order 4"):
-        desired_state(hdd.actual_plant(), seek_trajectory(1, 1), [0.0])
+    # plants with zeros need a trajectory with an LTI generator (exact stable inversion)
+    spline = sampled_trajectory(np.linspace(0, 1, 11), np.linspace(0, 1, 11) ** 2)
+    with pytest.raises(
+        ValueError, match=r"stable inversion needs a trajectory with an LTI generator"
+    ):
+        desired_state(Plant.from_tf([1.0, 1.0], [1.0, 2.0, 3.0]), spline, [0.5])
+    with pytest.raises(ValueError, match=r"zeros on the imaginary axis"):
+        desired_state(
+            Plant.from_tf([1.0, 0.0, 4.0], [1.0, 2.0, 3.0, 1.0]), seek_trajectory(1, 1), [0.0]
+        )
     four = Plant.from_tf([1.0], [1.0, 4.0, 6.0, 4.0, 1.0])
     rough = sampled_trajectory(np.linspace(0, 1, 11), np.linspace(0, 1, 11))
     with pytest.raises(

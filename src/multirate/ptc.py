@@ -159,15 +159,16 @@ class PerfectTrackingController:
         Parameters
         ----------
         trajectory : Trajectory or callable
-            The desired output (its desired state follows from
-            :func:`multirate.desired_state`), or a function ``x*(t)`` returning the
-            desired state, shape (len(t), n), for plants where ``y*`` alone does not
-            fix it.
+            The desired output; its desired state follows from
+            :func:`multirate.desired_state` (by exact stable inversion when the plant has
+            zeros). Or a function ``x*(t)`` returning the desired state, shape
+            (len(t), n), to supply it yourself.
         frames : int
             Frames from ``t = 0`` on (``frames >= 1``); preview frames are added before.
         start : float, optional
-            Time (s) from which the trajectory moves; before it the plant rests at
-            ``x*(start)``. Default: ``trajectory.start``, or 0 for a callable.
+            Time (s) from which the desired state moves; before it the plant rests at
+            ``x*(start)``. Default: ``trajectory.start`` (earlier by the pre-actuation of a
+            non-minimum-phase plant, see :mod:`multirate.inversion`), or 0 for a callable.
 
         Returns
         -------
@@ -185,10 +186,20 @@ class PerfectTrackingController:
         L = self.lifted
         frames = check_integer("frames", frames, minimum=1)
         if isinstance(trajectory, Trajectory):
-            t_start = trajectory.start if start is None else check_scalar("start", start)
+            from .inversion import relative_degree, stable_inverse
 
-            def x_star(tt: NDArray[np.float64]) -> NDArray[np.float64]:
-                return desired_state(L.plant, trajectory, tt)
+            if relative_degree(L.plant) < L.n:  # zeros: exact stable inversion
+                inverse = stable_inverse(L.plant, trajectory)
+                t_start = inverse.start if start is None else check_scalar("start", start)
+
+                def x_star(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+                    return inverse(tt)
+
+            else:
+                t_start = trajectory.start if start is None else check_scalar("start", start)
+
+                def x_star(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+                    return desired_state(L.plant, trajectory, tt)
 
         elif callable(trajectory):
             t_start = 0.0 if start is None else check_scalar("start", start)
@@ -255,7 +266,8 @@ class PerfectTrackingController:
         Notes
         -----
         With ``y* = e^{j w t}`` the desired state is ``X e^{j w t}``,
-        ``X = O^{-1} [1, j w, ..., (j w)^{n-1}]``, the feedforward is ``U e^{j w i T_f}``
+        ``X = (j w I - A)^{-1} b / P(j w)`` (``= O^{-1} [1, j w, ..., (j w)^{n-1}]`` for
+        relative degree n), the feedforward is ``U e^{j w i T_f}``
         with ``U = F X e^{j w tau} + K R`` and the frame-rate plant state is
         ``Z = (e^{j w T_f} I - A_frame)^{-1} B_frame U``. Without delay, or when the
         delay puts the samples on evaluation instants, both views agree (ratio 1).
@@ -264,7 +276,6 @@ class PerfectTrackingController:
         inter-sample error seen through the sampler, not a modelling error.
         """
         from ._validation import as_vector
-        from .trajectory import observability_for_output_derivatives
 
         if at not in ("samples", "evaluation"):
             raise ValueError(f"at must be 'samples' or 'evaluation'; got {at!r}")
@@ -275,11 +286,13 @@ class PerfectTrackingController:
             raise ValueError(
                 f"freq_hz must be in (0, 1 / (2 T_f)] = (0, {0.5 / T:.6g}] Hz; got {f}"
             )
-        O = observability_for_output_derivatives(L.plant)
+        A_c, b_c, c_c = L.plant.A, L.plant.B[:, 0], L.plant.C[0]
         out = np.empty(f.size, dtype=complex)
         for i, fi in enumerate(f):
             jw = 2j * np.pi * fi
-            X = np.linalg.solve(O.astype(complex), jw ** np.arange(n))
+            # the state trajectory of y* = e^{jwt}: (jw I - A)^{-1} b / P(jw)
+            X = np.linalg.solve(jw * np.eye(n) - A_c, b_c.astype(complex))
+            X = X / (c_c @ X)
             R = np.concatenate([X * np.exp(jw * (tau + nu * T)) for nu in L.timing.nu])
             U = self.F @ X * np.exp(jw * tau) + self.K @ R
             Z = np.linalg.solve(np.exp(jw * T) * np.eye(L.n_z) - L.frame_A, L.frame_B @ U)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__, hdd
-from .reproduce import Reproduction
+from .reproduce import RESONANT, Reproduction
 
 __all__ = ["OUTPUT_FILES", "table3_dict", "write_outputs"]
 
@@ -53,6 +53,9 @@ def table3_dict(rep: Reproduction) -> dict[str, Any]:
             if method == "Conventional":
                 d["approximation"] = True
             out[cond][method] = d
+        d = rep.table3[cond][RESONANT].as_dict()
+        d["beyond_the_paper"] = "PTC designed on the resonant 4th-order model (N = 8, M = 2)"
+        out[cond][RESONANT] = d
     return out
 
 
@@ -60,7 +63,7 @@ def _rows(rep: Reproduction) -> list[list[str]]:
     t3 = table3_dict(rep)
     rows = []
     for cond in ("A", "B"):
-        for method in ("PTC", "ZPETC", "Conventional"):
+        for method in ("PTC", "ZPETC", "Conventional", RESONANT):
             d = t3[cond][method]
             rows.append(
                 [
@@ -71,8 +74,8 @@ def _rows(rep: Reproduction) -> list[list[str]]:
                     f"{d['std_Ts']:.2f}",
                     f"{d['fine_mean_ms']:.4f}",
                     f"{d['fine_mean_Ts']:.2f}",
-                    f"{d['paper_ms']:.4g}",
-                    f"{d['paper_Ts']:.3g}",
+                    f"{d['paper_ms']:.4g}" if "paper_ms" in d else "-",
+                    f"{d['paper_Ts']:.3g}" if "paper_Ts" in d else "-",
                 ]
             )
     return rows
@@ -174,6 +177,19 @@ def _ringing(rep: Reproduction) -> dict[str, float]:
     return out
 
 
+def _trajectory_settling() -> dict[str, float]:
+    """When y* itself enters the seek band for good, in T_s (the floor of exact tracking)."""
+    from .analysis import settling_time
+
+    T = hdd.SAMPLING_PERIOD
+    out = {}
+    for name, cond in hdd.CONDITIONS.items():
+        t = np.linspace(0, 40 * T, 8001)
+        rem = cond.amplitude - cond.trajectory()(t)
+        out[name] = float(settling_time(t, rem, hdd.SEEK_TOLERANCE)) / T
+    return out
+
+
 def _faster(p: float, z: float, unit: str = "T_s") -> str:
     if abs(p - z) < 0.005:
         return f"the two tie ({p:.2f} {unit})"
@@ -263,6 +279,11 @@ def _report_html(rep: Reproduction, res: dict[str, Any]) -> str:
 
     nf = rep.nominal_seek_Ts
     ring = _ringing(rep)
+    traj_settle = _trajectory_settling()
+    early = {
+        m: float(np.interp(0.0, sim.t_fine, sim.pe_fine)) / hdd.CONDITIONS["A"].amplitude
+        for m, sim in rep.example.items()
+    }
     seek_err = {m: float(np.max(np.abs(sim.e_fine))) for m, sim in rep.example.items()}
     no_res_sentence = _no_resonance_sentence(rep)
     quant_sentence = _quantization_sentence(rep)
@@ -301,6 +322,12 @@ response {A["PTC"]["fine_mean_Ts"]:.2f} vs {A["ZPETC"]["fine_mean_Ts"]:.2f} T_s
 {B["ZPETC"]["mean_Ts"]:.2f} T_s at the samples ({verdict("B", "mean_Ts")}); continuous
 {B["PTC"]["fine_mean_Ts"]:.2f} vs {B["ZPETC"]["fine_mean_Ts"]:.2f} T_s
 ({verdict("B", "fine_mean_Ts")}). Paper: 8.66 vs 9.57 T_s.</li>
+<li><b>Beyond the paper: PTC on the resonant model.</b> Designed on the 4th-order plant with the
+assumed mode (exact stable inversion, N = 8, M = 2), PTC takes {A[RESONANT]["mean_Ts"]:.2f} /
+{B[RESONANT]["mean_Ts"]:.2f} T_s at the samples for A / B (continuous
+{A[RESONANT]["fine_mean_Ts"]:.2f} / {B[RESONANT]["fine_mean_Ts"]:.2f}): the ringing that decides
+condition B is gone, and the seek time is essentially that of the trajectory itself
+(y* enters the band after {traj_settle["A"]:.2f} / {traj_settle["B"]:.2f} T_s).</li>
 <li><b>Conventional settling control</b> (approximation): {A["Conventional"]["mean_Ts"]:.2f} T_s
 for A and {B["Conventional"]["mean_Ts"]:.2f} T_s for B at the samples; paper 4.14 and 14.0 T_s.</li>
 <li><b>Following mode:</b> with model (A) the multirate controllers leave
@@ -385,6 +412,10 @@ rigid-body model and excite the assumed {cfg.resonance["resonance_hz"]:g} Hz mod
 a threshold. {no_res_sentence}</li>
 <li><b>Seek time on the samples is quantized to T_s.</b> Averages such as the paper's 3.17 T_s mix
 3- and 4-sample seeks. Here {quant_sentence}</li>
+<li><b>Seek start.</b> The seek time counts from t = 0, the start of y* (NOTES.md). ZPETC's
+zero-phase output moves before that: in the noise-free condition-A seek it has covered
+{early["ZPETC"]:.1%} of the distance at t = 0 (PTC {early["PTC"]:.1%}), which is part of why it
+can enter the band as early as y* or earlier.</li>
 <li><b>ZPETC.</b> It is designed on the exact delayed model (the delay's zero at
 {zeros_kept} is kept uncancelled), which the simulated plant matches apart from the resonance:
 {A["ZPETC"]["mean_Ts"]:.2f} T_s for condition A against 3.77 T_s in the experiment.</li>

@@ -202,9 +202,17 @@ def _designs(cfg: ReproduceConfig) -> dict[Any, Any]:
     zp = design_zpetc(nominal, T)
     settling = design_settling_control(nominal, T, feedback.c2)
     out: dict[Any, Any] = {"feedback": feedback, "ptc": ptc, "zpetc": zp, "settling": settling}
+    # beyond the paper: PTC designed on the 4th-order model with the (nominal) resonance,
+    # by exact stable inversion; N = 8 = n M with M = 2
+    # (without a resonance the true model is the rigid body: the same N, M = N / 2)
+    model = hdd.actual_plant(**cfg.resonance) if cfg.resonance["kappa"] else hdd.nominal_plant()
+    resonant_timing = hdd.timing(inputs=8, states=8 // model.order)
+    ptc_res = design_ptc(model, resonant_timing)
+    out["ptc_resonance"] = ptc_res
     for name, cond in hdd.CONDITIONS.items():
         traj = cond.trajectory()
         out[("PTC", name)] = (ptc.feedforward(traj, cfg.seek_frames), hdd.timing())
+        out[(RESONANT, name)] = (ptc_res.feedforward(traj, cfg.seek_frames), resonant_timing)
         out[("ZPETC", name)] = (zp.feedforward(traj, cfg.seek_frames + 1), hdd.timing(inputs=1))
         out[("Conventional", name)] = (
             settling.feedforward(cond.amplitude, cfg.seek_frames),
@@ -213,7 +221,8 @@ def _designs(cfg: ReproduceConfig) -> dict[Any, Any]:
     return out
 
 
-METHODS = ("PTC", "ZPETC", "Conventional")
+RESONANT = "PTC, resonance model"
+METHODS = ("PTC", "ZPETC", "Conventional", RESONANT)
 
 
 def _monte_carlo(

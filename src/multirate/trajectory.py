@@ -159,14 +159,13 @@ class ReferenceModelTrajectory(Trajectory):
         object.__setattr__(self, "b", readonly(self.b))
         object.__setattr__(self, "c", readonly(self.c))
         q = self.A.shape[0]
-        scale = np.linalg.norm(self.c) * np.linalg.norm(self.b)
         r = q
-        Ak = np.eye(q)
+        row = self.c.copy()  # c A^k, judged against |c A^k| |b| (unit independent)
         for k in range(q):
-            if abs(float(self.c @ Ak @ self.b)) > 1e-12 * scale * max(1.0, np.linalg.norm(Ak)):
+            if abs(float(row @ self.b)) > 1e-12 * np.linalg.norm(row) * np.linalg.norm(self.b):
                 r = k + 1
                 break
-            Ak = Ak @ self.A
+            row = row @ self.A
         # relative degree r: the step response has r - 1 continuous derivatives
         object.__setattr__(self, "smoothness", r - 1)
 
@@ -317,16 +316,20 @@ def sampled_trajectory(t: ArrayLike, y: ArrayLike, *, degree: int = 5) -> Sample
 
 
 def desired_state(plant: Any, trajectory: Trajectory, t: ArrayLike) -> NDArray[np.float64]:
-    """Desired plant state ``x*(t) = O^{-1} [y*, y*', ..., y*^(n-1)]``.
+    """Desired plant state ``x*(t)``: the state trajectory whose output is ``y*``.
 
     Parameters
     ----------
     plant : Plant or python-control system
-        SISO plant of order ``n`` whose output has relative degree ``n`` (no finite
-        zeros, zero feedthrough): then ``y^(k) = C A^k x`` for k < n and the
-        observability matrix ``O`` maps the state to the output derivatives.
+        SISO plant with zero feedthrough.
     trajectory : Trajectory
-        Must have ``smoothness >= n - 1``.
+        For a plant whose output has relative degree ``n`` (no finite zeros), any
+        trajectory with ``smoothness >= n - 1``: then ``x* = O^{-1} [y*, ..., y*^(n-1)]``
+        with ``O`` the observability matrix. For relative degree ``r < n`` (zeros, e.g. a
+        resonance mode), one with an LTI generator (:func:`seek_trajectory`,
+        :func:`reference_model_trajectory`) and ``smoothness >= r - 1``: the zero dynamics
+        are then solved exactly by stable inversion (:mod:`multirate.inversion`), with
+        pre-actuation for non-minimum-phase zeros.
     t : array_like, shape (P,)
         Instants (s).
 
@@ -337,8 +340,8 @@ def desired_state(plant: Any, trajectory: Trajectory, t: ArrayLike) -> NDArray[n
     Raises
     ------
     ValueError
-        If the relative degree is below ``n`` (the desired state is then not fixed
-        by ``y*`` alone), or the trajectory is not smooth enough.
+        If the trajectory is not smooth enough, the plant has feedthrough or zeros on
+        the imaginary axis, or (relative degree < n) the trajectory has no LTI generator.
 
     Examples
     --------
@@ -355,7 +358,16 @@ def desired_state(plant: Any, trajectory: Trajectory, t: ArrayLike) -> NDArray[n
         raise TypeError(
             f"trajectory must be a multirate Trajectory; got {type(trajectory).__name__}"
         )
+    if np.any(p.D):
+        raise ValueError(
+            "plant must have zero feedthrough D for perfect tracking of y* (the output "
+            f"would depend on the input directly); got D = {fmt(p.D)}"
+        )
+    from .inversion import relative_degree, stable_inverse
+
     n = p.order
+    if relative_degree(p) < n:
+        return stable_inverse(p, trajectory)(t)
     O = observability_for_output_derivatives(p)
     if trajectory.smoothness < n - 1:
         raise ValueError(
