@@ -10,6 +10,7 @@ controller state).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from numpy.typing import NDArray
 from .response import recurse
 from .systems import DiscreteSystem, as_discrete
 
-__all__ = ["closed_loop_matrix", "frame_feedback", "run_linear", "run_stepwise", "step_batched"]
+__all__ = ["FrameLoop", "closed_loop_matrix", "frame_feedback", "step_batched"]
 
 
 def frame_feedback(
@@ -61,82 +62,88 @@ def closed_loop_matrix(
     return A_cl
 
 
-def run_linear(
-    Phi: NDArray[np.float64],
-    Gam: NDArray[np.float64],
-    H: NDArray[np.float64],
-    K: DiscreteSystem,
-    S: NDArray[np.float64],
-    U0: NDArray[np.float64],
-    m_bar: NDArray[np.float64],
-    dU: NDArray[np.float64] | None,
-    Gd: NDArray[np.float64] | None,
-    z0: NDArray[np.float64],
-    q0: NDArray[np.float64],
-    batch: tuple[int, ...],
-    stack: bool,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The loop without actuator nonlinearity: one linear recursion in ``w = [z; q]``.
+@dataclass(frozen=True, eq=False)
+class FrameLoop:
+    """A lifted plant ``(Phi, Gam, H)`` closed by the controller ``u = S (C_K q + D_K m)``.
 
-    ``w[i+1] = A_cl w[i] + G_u U0[i] + g_m m_bar[i] (+ G_d d_u[i])``, where the
-    controller input is ``m = H z + m_bar``; then ``u = U0 + S D_K m_bar + C_u w``.
-    Returns the frame states ``z``, the inputs ``u`` and the sampled output ``y``.
+    ``m = H z + m_bar`` is the controller input (measured output minus reference). A
+    held input disturbance enters through ``Gd``. Leading dimensions of the plant
+    matrices, if any, are one plant per run.
     """
-    n_z, q, N = Phi.shape[-1], K.order, Gam.shape[-1]
-    SC, SD = S @ K.C, S @ K.D
-    A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
-    nw = n_z + q
-    G_u = np.zeros((*Gam.shape[:-2], nw, N))
-    G_u[..., :n_z, :] = Gam
-    g_m = np.concatenate(
-        [(Gam @ SD)[..., 0], np.broadcast_to(K.B[:, 0], (*Gam.shape[:-2], q))], axis=-1
-    )
-    b = (U0 @ np.swapaxes(G_u, -1, -2)) + np.asarray(m_bar)[..., None] * g_m[..., None, :]
-    b = np.broadcast_to(b, (*batch, U0.shape[-2], nw))
-    if dU is not None and Gd is not None:
-        b = b + dU @ np.swapaxes(Gd, -1, -2) @ np.eye(n_z, nw)
-    w0 = np.concatenate([z0, q0], axis=-1)
-    w = step_batched(A_cl, w0, b) if stack else recurse(A_cl, w0, b)[0]
-    zs = w[..., :n_z]
-    C_u = np.zeros((*H.shape[:-1], N, nw))  # u = ... + (S D_K H_w + [0, S C_K]) w
-    C_u[..., :, :n_z] = SD @ H[..., None, :]
-    C_u[..., :, n_z:] = SC
-    U = U0 + np.asarray(m_bar)[..., None] * SD[:, 0] + w @ np.swapaxes(C_u, -1, -2)
-    return zs, U, (zs @ H[..., None])[..., 0]
 
+    Phi: NDArray[np.float64]
+    Gam: NDArray[np.float64]
+    H: NDArray[np.float64]
+    K: DiscreteSystem
+    S: NDArray[np.float64]
+    Gd: NDArray[np.float64] | None = None
 
-def run_stepwise(
-    Phi: NDArray[np.float64],
-    Gam: NDArray[np.float64],
-    H: NDArray[np.float64],
-    K: DiscreteSystem,
-    S: NDArray[np.float64],
-    U0: NDArray[np.float64],
-    m_bar: NDArray[np.float64],
-    dU: NDArray[np.float64] | None,
-    Gd: NDArray[np.float64] | None,
-    z0: NDArray[np.float64],
-    q0: NDArray[np.float64],
-    batch: tuple[int, ...],
-    apply: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The loop with an actuator nonlinearity ``apply``: frame by frame, vectorized over runs."""
-    F, N, n_z = U0.shape[-2], Gam.shape[-1], Phi.shape[-1]
-    SC, SD = S @ K.C, S @ K.D
-    zs = np.empty((*batch, F, n_z))
-    U = np.empty((*batch, F, N))
-    m_all = np.broadcast_to(m_bar, (*batch, F))
-    z, qk = z0.copy(), q0.copy()
-    for i in range(F):
-        zs[..., i, :] = z
-        m = np.einsum("...j,...j->...", H, z) + m_all[..., i]
-        ui = apply(U0[..., i, :] + qk @ SC.T + m[..., None] * SD[:, 0])
-        U[..., i, :] = ui
-        qk = qk @ K.A.T + m[..., None] * K.B[:, 0]
-        z = np.einsum("...ij,...j->...i", Phi, z) + np.einsum("...ij,...j->...i", Gam, ui)
-        if dU is not None and Gd is not None:
-            z = z + np.einsum("...ij,...j->...i", Gd, dU[..., i, :])
-    return zs, U, np.einsum("...j,...fj->...f", H, zs)
+    def run_linear(
+        self,
+        U0: NDArray[np.float64],
+        m_bar: NDArray[np.float64],
+        dU: NDArray[np.float64] | None,
+        z0: NDArray[np.float64],
+        q0: NDArray[np.float64],
+        batch: tuple[int, ...],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Without actuator nonlinearity: one linear recursion in ``w = [z; q]``.
+
+        ``w[i+1] = A_cl w[i] + G_u U0[i] + g_m m_bar[i] (+ G_d d_u[i])``; then
+        ``u = U0 + S D_K m_bar + C_u w``. Returns the frame states ``z``, the inputs
+        ``u`` and the sampled output ``y``.
+        """
+        Phi, Gam, H, K, S = self.Phi, self.Gam, self.H, self.K, self.S
+        n_z, q, N = Phi.shape[-1], K.order, Gam.shape[-1]
+        SC, SD = S @ K.C, S @ K.D
+        A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
+        nw = n_z + q
+        G_u = np.zeros((*Gam.shape[:-2], nw, N))
+        G_u[..., :n_z, :] = Gam
+        g_m = np.concatenate(
+            [(Gam @ SD)[..., 0], np.broadcast_to(K.B[:, 0], (*Gam.shape[:-2], q))], axis=-1
+        )
+        b = (U0 @ np.swapaxes(G_u, -1, -2)) + np.asarray(m_bar)[..., None] * g_m[..., None, :]
+        b = np.broadcast_to(b, (*batch, U0.shape[-2], nw))
+        if dU is not None and self.Gd is not None:
+            b = b + dU @ np.swapaxes(self.Gd, -1, -2) @ np.eye(n_z, nw)
+        w0 = np.concatenate([z0, q0], axis=-1)
+        w = step_batched(A_cl, w0, b) if Phi.ndim > 2 else recurse(A_cl, w0, b)[0]
+        zs = w[..., :n_z]
+        C_u = np.zeros((*H.shape[:-1], N, nw))  # u = ... + (S D_K H_w + [0, S C_K]) w
+        C_u[..., :, :n_z] = SD @ H[..., None, :]
+        C_u[..., :, n_z:] = SC
+        U = U0 + np.asarray(m_bar)[..., None] * SD[:, 0] + w @ np.swapaxes(C_u, -1, -2)
+        return zs, U, (zs @ H[..., None])[..., 0]
+
+    def run_stepwise(
+        self,
+        U0: NDArray[np.float64],
+        m_bar: NDArray[np.float64],
+        dU: NDArray[np.float64] | None,
+        z0: NDArray[np.float64],
+        q0: NDArray[np.float64],
+        batch: tuple[int, ...],
+        apply: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """With an actuator nonlinearity ``apply``: frame by frame, vectorized over runs."""
+        Phi, Gam, H, K, S = self.Phi, self.Gam, self.H, self.K, self.S
+        F, N, n_z = U0.shape[-2], Gam.shape[-1], Phi.shape[-1]
+        SC, SD = S @ K.C, S @ K.D
+        zs = np.empty((*batch, F, n_z))
+        U = np.empty((*batch, F, N))
+        m_all = np.broadcast_to(m_bar, (*batch, F))
+        z, qk = z0.copy(), q0.copy()
+        for i in range(F):
+            zs[..., i, :] = z
+            m = np.einsum("...j,...j->...", H, z) + m_all[..., i]
+            ui = apply(U0[..., i, :] + qk @ SC.T + m[..., None] * SD[:, 0])
+            U[..., i, :] = ui
+            qk = qk @ K.A.T + m[..., None] * K.B[:, 0]
+            z = np.einsum("...ij,...j->...i", Phi, z) + np.einsum("...ij,...j->...i", Gam, ui)
+            if dU is not None and self.Gd is not None:
+                z = z + np.einsum("...ij,...j->...i", self.Gd, dU[..., i, :])
+        return zs, U, np.einsum("...j,...fj->...f", H, zs)
 
 
 def step_batched(

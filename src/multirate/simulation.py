@@ -21,7 +21,7 @@ from ._validation import as_vector, check_integer, check_scalar, fmt
 from .discretize import held_input_gains
 from .disturbance import DisturbanceModel, augment
 from .lifting import LiftedPlant, lift
-from .loop import frame_feedback, run_linear, run_stepwise
+from .loop import FrameLoop, frame_feedback
 from .plant import Plant, as_plant
 from .response import fine_offsets
 from .signals import Signal
@@ -450,10 +450,9 @@ def simulate(
     lifted = [lift(_augment(p, gen), t_) for p in plants]
     L0 = lifted[0]
     n_z = L0.n_z
-    stack = len(lifted) > 1
 
     def per_plant(fn: Callable[[LiftedPlant], NDArray[np.float64]]) -> NDArray[np.float64]:
-        return np.stack([fn(L) for L in lifted]) if stack else fn(L0)
+        return _per_plant(lifted, fn)
 
     Phi = per_plant(lambda L: L.frame_A)
     Gam = per_plant(lambda L: L.frame_B)
@@ -495,11 +494,11 @@ def simulate(
     m_bar = -dy - Y0 if noise is None else noise - dy - Y0  # (..., F)
     dU = None if held is None else np.broadcast_to(held, (*batch, F, N))
 
-    Gd_z = None if dU is None else Gd_full
+    loop = FrameLoop(Phi, Gam, H, K, S, None if dU is None else Gd_full)
     if act.is_linear:
-        zs, U, y = run_linear(Phi, Gam, H, K, S, U0, m_bar, dU, Gd_z, z0, q0, batch, stack)
+        zs, U, y = loop.run_linear(U0, m_bar, dU, z0, q0, batch)
     else:
-        zs, U, y = run_stepwise(Phi, Gam, H, K, S, U0, m_bar, dU, Gd_z, z0, q0, batch, act.apply)
+        zs, U, y = loop.run_stepwise(U0, m_bar, dU, z0, q0, batch, act.apply)
 
     y_meas = y - dy + (0.0 if noise is None else noise)
     y_ref = np.zeros(F) if reference is None else _eval_signal(reference, t, "reference")
@@ -536,6 +535,13 @@ def simulate(
         _fine_vectors=fine_vectors,
         _fine_map=fine_map,
     )
+
+
+def _per_plant(
+    lifted: list[LiftedPlant], fn: Callable[[LiftedPlant], NDArray[np.float64]]
+) -> NDArray[np.float64]:
+    """``fn`` of the one lifted plant, or stacked over the plants of a batch."""
+    return np.stack([fn(L) for L in lifted]) if len(lifted) > 1 else fn(lifted[0])
 
 
 def _fine_grid(lifted: LiftedPlant, fine: Any) -> NDArray[np.float64]:
@@ -582,7 +588,7 @@ def _fine_outputs(
     mu, T = lifted[0].timing.mu, lifted[0].period
 
     def per_plant(fn: Callable[[LiftedPlant], NDArray[np.float64]]) -> NDArray[np.float64]:
-        return np.stack([fn(L) for L in lifted]) if stack else fn(lifted[0])
+        return _per_plant(lifted, fn)
 
     F, Kf = zs.shape[-2], s.size
     psi = per_plant(lambda L: L.state_map(s)[:, :n, :])  # (..., K, n, n_z + N)
