@@ -30,8 +30,8 @@ def figure8(rep: Any) -> Any:
     """Fig. 8: the 1-trk seek (condition A) on the actual plant, PTC vs ZPETC.
 
     (a) position, (b) tracking error (continuous, with the samples marked), (c) control
-    input, (d) distribution of the sampled seek time over the Monte Carlo (in place of
-    the paper's experiment).
+    input, (d) distribution of the continuous seek time over the Monte Carlo (in place of
+    the paper's experiment; on the samples nearly every 1-trk seek takes 3 T_s).
     """
     plt = _plt()
     T = hdd.SAMPLING_PERIOD
@@ -63,22 +63,27 @@ def figure8(rep: Any) -> Any:
     for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    bins = np.arange(0.5, 12.5, 1.0)
-    for method in ("PTC", "ZPETC"):
+    methods = [m for m in ("PTC", "ZPETC", "PTC, resonance model") if m in rep.table3["A"]]
+    colors = {**_COLORS, "PTC, resonance model": "C2"}
+    every = np.concatenate([rep.table3["A"][m].fine_samples_Ts for m in methods])
+    every = every[np.isfinite(every)]
+    bins = np.linspace(every.min() - 0.05, every.max() + 0.05, 40) if every.size else 10
+    for method in methods:
         st = rep.table3["A"][method]
+        v = st.fine_samples_Ts[np.isfinite(st.fine_samples_Ts)]
         ax[1, 1].hist(
-            st.samples_Ts[np.isfinite(st.samples_Ts)],
+            v,
             bins=bins,
-            alpha=0.6,
-            color=_COLORS[method],
-            label=f"{method}: mean {st.mean_Ts:.2f} T_s",
+            alpha=0.55,
+            color=colors[method],
+            label=f"{method}: mean {st.fine_mean_Ts:.2f} T_s (samples {st.mean_Ts:.2f})",
         )
     ax[1, 1].set(
-        title=f"(d) sampled seek time, {rep.config.seeks} seeks (Monte Carlo)",
+        title=f"(d) continuous seek time, {rep.config.seeks} seeks (Monte Carlo)",
         xlabel="seek time [T_s]",
         ylabel="seeks",
     )
-    ax[1, 1].legend(fontsize=8)
+    ax[1, 1].legend(fontsize=7)
     fig.suptitle("Fig. 8: 1-track seek, condition A (actual plant with 2.7 kHz resonance)")
     fig.tight_layout()
     return fig

@@ -365,7 +365,7 @@ multirate input is smooth. Here: on the nominal model PTC's error is
 the peak error during the seek is
 {seek_err["PTC"]:.3f} trk with PTC and {seek_err["ZPETC"]:.3f} trk with ZPETC, and both ring at
 the assumed resonance afterwards. Panel (d) replaces the experiment with the simulated
-distribution.</p>
+distribution of the continuous seek time.</p>
 
 <h2>Fig. 9: command response</h2>
 <img src="fig9.png" alt="Fig. 9">

@@ -112,6 +112,7 @@ class SeekStats:
     fine_std_Ts: float
     settled: float  # fraction of seeks that settled within the simulated window
     samples_Ts: NDArray[np.float64] = field(repr=False)  # per-seek sampled seek times
+    fine_samples_Ts: NDArray[np.float64] = field(repr=False)  # per-seek continuous ones
 
     def as_dict(self) -> dict[str, float]:
         """The numbers, for JSON."""
@@ -186,6 +187,7 @@ def _stats(sampled: NDArray[np.float64], fine: NDArray[np.float64]) -> SeekStats
         fine_std_Ts=float(np.std(f) / T) if f.size else float("nan"),
         settled=float(np.mean(ok)),
         samples_Ts=sampled / T,
+        fine_samples_Ts=fine / T,
     )
 
 
