@@ -205,10 +205,10 @@ def _designs(cfg: ReproduceConfig) -> dict[Any, Any]:
     settling = design_settling_control(nominal, T, feedback.c2)
     out: dict[Any, Any] = {"feedback": feedback, "ptc": ptc, "zpetc": zp, "settling": settling}
     # beyond the paper: PTC designed on the 4th-order model with the (nominal) resonance,
-    # by exact stable inversion; N = 8 = n M with M = 2
-    # (without a resonance the true model is the rigid body: the same N, M = N / 2)
+    # by exact stable inversion, within the drive's N = 4 (so M = N / n = 1); without a
+    # resonance the true model is the rigid body (M = 2, the paper's design)
     model = hdd.actual_plant(**cfg.resonance) if cfg.resonance["kappa"] else hdd.nominal_plant()
-    resonant_timing = hdd.timing(inputs=8, states=8 // model.order)
+    resonant_timing = hdd.timing(inputs=4, states=4 // model.order)
     ptc_res = design_ptc(model, resonant_timing)
     out["ptc_resonance"] = ptc_res
     for name, cond in hdd.CONDITIONS.items():
