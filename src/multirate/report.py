@@ -323,7 +323,8 @@ response {A["PTC"]["fine_mean_Ts"]:.2f} vs {A["ZPETC"]["fine_mean_Ts"]:.2f} T_s
 {B["PTC"]["fine_mean_Ts"]:.2f} vs {B["ZPETC"]["fine_mean_Ts"]:.2f} T_s
 ({verdict("B", "fine_mean_Ts")}). Paper: 8.66 vs 9.57 T_s.</li>
 <li><b>Beyond the paper: PTC on the resonant model.</b> Designed on the 4th-order plant with the
-assumed mode (exact stable inversion; N = 4 as the drive allows, so M = 1), PTC takes {A[RESONANT]["mean_Ts"]:.2f} /
+assumed mode (exact stable inversion; N = 4 as the drive allows, so M = 1), PTC takes
+{A[RESONANT]["mean_Ts"]:.2f} /
 {B[RESONANT]["mean_Ts"]:.2f} T_s at the samples for A / B (continuous
 {A[RESONANT]["fine_mean_Ts"]:.2f} / {B[RESONANT]["fine_mean_Ts"]:.2f}): the ringing that decides
 condition B is gone, and the seek time is essentially that of the trajectory itself
