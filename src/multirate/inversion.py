@@ -21,7 +21,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_vector, readonly
 from .plant import Plant
-from .trajectory import ReferenceModelTrajectory, SeekTrajectory, Trajectory
+from .trajectory import (
+    ReferenceModelTrajectory,
+    SeekTrajectory,
+    Trajectory,
+    markov_relative_degree,
+)
 
 __all__ = ["StableInverse", "relative_degree", "stable_inverse"]
 
@@ -31,13 +36,10 @@ def relative_degree(plant: Plant) -> int:
 
     "Nonzero" is judged against ``|c A^k| |b|``, so the test does not depend on units.
     """
-    b = plant.B[:, 0]
-    row = plant.C[0]
-    for k in range(plant.order):
-        if abs(row @ b) > 1e-9 * np.linalg.norm(row) * np.linalg.norm(b):
-            return k + 1
-        row = row @ plant.A
-    raise ValueError("the plant's input does not reach its output (infinite relative degree)")
+    r = markov_relative_degree(plant.A, plant.B[:, 0], plant.C[0], tol=1e-9)
+    if r is None:
+        raise ValueError("the plant's input does not reach its output (infinite relative degree)")
+    return r
 
 
 def _generator(trajectory: Trajectory) -> ReferenceModelTrajectory:
@@ -77,7 +79,6 @@ class StableInverse:
     trajectory: Trajectory
     relative_degree: int
     preview: float
-    _T: NDArray[np.float64]
     _Ti: NDArray[np.float64]
     _gen: ReferenceModelTrajectory
     _parts: tuple[tuple[NDArray[np.float64], ...], ...]
@@ -206,7 +207,6 @@ def stable_inverse(plant: Plant, trajectory: Trajectory) -> StableInverse:
         trajectory=trajectory,
         relative_degree=r,
         preview=preview,
-        _T=readonly(T),
         _Ti=readonly(Ti),
         _gen=g,
         _parts=tuple(parts),

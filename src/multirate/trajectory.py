@@ -64,6 +64,21 @@ class Trajectory(ABC):
         return self.derivatives(t, 0)[0]
 
 
+def markov_relative_degree(
+    A: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64], *, tol: float
+) -> int | None:
+    """First ``k + 1`` with ``c A^k b != 0`` (k < n), or None if there is none.
+
+    "Nonzero" means ``|c A^k b| > tol |c A^k| |b|``, so the test does not depend on units.
+    """
+    row = np.asarray(c, dtype=float)
+    for k in range(A.shape[0]):
+        if abs(float(row @ b)) > tol * np.linalg.norm(row) * np.linalg.norm(b):
+            return k + 1
+        row = row @ A
+    return None
+
+
 def _times(t: ArrayLike) -> NDArray[np.float64]:
     return as_vector("t", t)
 
@@ -158,16 +173,9 @@ class ReferenceModelTrajectory(Trajectory):
         object.__setattr__(self, "A", readonly(self.A))
         object.__setattr__(self, "b", readonly(self.b))
         object.__setattr__(self, "c", readonly(self.c))
-        q = self.A.shape[0]
-        r = q
-        row = self.c.copy()  # c A^k, judged against |c A^k| |b| (unit independent)
-        for k in range(q):
-            if abs(float(row @ self.b)) > 1e-12 * np.linalg.norm(row) * np.linalg.norm(self.b):
-                r = k + 1
-                break
-            row = row @ self.A
+        r = markov_relative_degree(self.A, self.b, self.c, tol=1e-12)
         # relative degree r: the step response has r - 1 continuous derivatives
-        object.__setattr__(self, "smoothness", r - 1)
+        object.__setattr__(self, "smoothness", (self.A.shape[0] if r is None else r) - 1)
 
     def derivatives(self, t: ArrayLike, order: int) -> NDArray[np.float64]:
         order = check_integer("order", order, minimum=0)
@@ -381,30 +389,16 @@ def desired_state(plant: Any, trajectory: Trajectory, t: ArrayLike) -> NDArray[n
 
 
 def observability_for_output_derivatives(plant: Plant) -> NDArray[np.float64]:
-    """Observability matrix ``O``, after checking that ``y^(k) = C A^k x`` for k < n."""
-    n = plant.order
+    """Observability matrix ``O`` of a plant whose output has relative degree ``n``.
+
+    Then ``y^(k) = C A^k x`` for k < n; the caller has checked the relative degree and
+    the feedthrough. Raises if ``O`` is numerically singular.
+    """
     rows = [plant.C[0]]
-    for _ in range(n - 1):
+    for _ in range(plant.order - 1):
         rows.append(rows[-1] @ plant.A)
     O = np.array(rows)
-    if np.any(plant.D):
-        raise ValueError(
-            "plant must have zero feedthrough D for perfect tracking of y* (the output "
-            f"would depend on the input directly); got D = {fmt(plant.D)}"
-        )
-    b = plant.B[:, 0]
-    scale = np.linalg.norm(O, axis=1) * np.linalg.norm(b)
-    markov = O @ b
-    leaks = np.flatnonzero(np.abs(markov[:-1]) > 1e-9 * scale[:-1])
-    if leaks.size:
-        r = int(leaks[0]) + 1
-        raise ValueError(
-            f"plant output has relative degree {r} < order {n} (finite zeros, e.g. a "
-            "resonance mode): the desired state is not determined by y* and its "
-            "derivatives. Design on a model whose output has relative degree n (the "
-            "rigid-body model for an HDD), or supply the desired state yourself"
-        )
-    if abs(markov[-1]) <= 1e-12 * scale[-1] or np.linalg.cond(O) > 1e12:
+    if np.linalg.cond(O) > 1e12:
         raise ValueError(
             f"plant is not observable from its output (cond(O) = {np.linalg.cond(O):.3g}): "
             "the desired state is not determined by y*"
