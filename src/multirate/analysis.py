@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_vector, check_integer, check_scalar, readonly
 from .lifting import lift
-from .loop import closed_loop_matrix, frame_feedback
+from .loop import FrameLoop, closed_loop_matrix, frame_feedback
 from .plant import as_plant
 from .response import fine_offsets
 from .simulation import SimulationResult
@@ -264,11 +264,9 @@ def _runout_loop(L: Any, K: Any, S: NDArray[np.float64]) -> tuple[Any, Any, Any]
 
     The measurement is ``y - d``; ``pe = H_w w - d`` is the position error.
     """
-    H = L.frame_C[0]
-    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, H, K, S)
-    b = np.concatenate([-(L.frame_B @ (S @ K.D)[:, 0]), -K.B[:, 0]])
-    H_w = np.concatenate([H, np.zeros(K.order)])
-    return A_cl, b, H_w
+    loop = FrameLoop(L.frame_A, L.frame_B, L.frame_C[0], K, S)
+    H_w = np.concatenate([loop.H, np.zeros(K.order)])
+    return loop.matrix(), -loop.measurement_gain(), H_w
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,24 @@ class FrameLoop:
     S: NDArray[np.float64]
     Gd: NDArray[np.float64] | None = None
 
+    def matrix(self) -> NDArray[np.float64]:
+        """State matrix ``A_cl`` of ``w = [z; q]``."""
+        return closed_loop_matrix(self.Phi, self.Gam, self.H, self.K, self.S)
+
+    def measurement_gain(self) -> NDArray[np.float64]:
+        """``g_m``: how an offset ``m_bar`` of the controller input enters ``w[i+1]``.
+
+        ``[Gam S D_K; B_K]``; runout ``d`` is the offset ``-d``.
+        """
+        Gam, K = self.Gam, self.K
+        return np.concatenate(
+            [
+                (Gam @ (self.S @ K.D))[..., 0],
+                np.broadcast_to(K.B[:, 0], (*Gam.shape[:-2], K.order)),
+            ],
+            axis=-1,
+        )
+
     def run_linear(
         self,
         U0: NDArray[np.float64],
@@ -96,13 +114,11 @@ class FrameLoop:
         Phi, Gam, H, K, S = self.Phi, self.Gam, self.H, self.K, self.S
         n_z, q, N = Phi.shape[-1], K.order, Gam.shape[-1]
         SC, SD = S @ K.C, S @ K.D
-        A_cl = closed_loop_matrix(Phi, Gam, H, K, S)
+        A_cl = self.matrix()
         nw = n_z + q
         G_u = np.zeros((*Gam.shape[:-2], nw, N))
         G_u[..., :n_z, :] = Gam
-        g_m = np.concatenate(
-            [(Gam @ SD)[..., 0], np.broadcast_to(K.B[:, 0], (*Gam.shape[:-2], q))], axis=-1
-        )
+        g_m = self.measurement_gain()
         b = (U0 @ np.swapaxes(G_u, -1, -2)) + np.asarray(m_bar)[..., None] * g_m[..., None, :]
         b = np.broadcast_to(b, (*batch, U0.shape[-2], nw))
         if dU is not None and self.Gd is not None:

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from ._validation import check_integer, check_scalar, readonly
 from .lifting import lift
-from .loop import closed_loop_matrix, frame_feedback
+from .loop import FrameLoop, frame_feedback
 from .plant import Plant, as_plant
 from .systems import DiscreteSystem
 from .timing import FrameTiming
@@ -136,10 +136,10 @@ def design_settling_control(
     k = q if cancel is None else check_integer("cancel", cancel, minimum=1)
     if k > q:
         raise ValueError(f"cancel must be at most the controller order {q}; got {k}")
-    H = L.frame_C[0]
-    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, H, K, S)
+    loop = FrameLoop(L.frame_A, L.frame_B, L.frame_C[0], K, S)
+    A_cl = loop.matrix()
     # unit seek: reference 1, so the controller input is y - 1 (m_bar = -1)
-    b = np.concatenate([(L.frame_B @ (S @ K.D))[:, 0] * -1.0, K.B[:, 0] * -1.0])
+    b = -loop.measurement_gain()
     w_ss = np.linalg.solve(np.eye(n_z + q) - A_cl, b)
     lam, V = np.linalg.eig(A_cl)
     left = np.linalg.inv(V)
