@@ -75,3 +75,22 @@ class SineTrajectory(Trajectory):
     def derivatives(self, t, order):
         t = np.asarray(t, float)
         return np.array([self.w**k * np.sin(self.w * t + k * np.pi / 2) for k in range(order + 1)])
+
+
+def random_relative_degree_n_plant(rng, n, *, poles, gain, delay=0.0):
+    """k / prod(s - p_i) with real poles drawn in ``poles`` and k in ``gain``."""
+    from multirate import Plant
+
+    roots = rng.uniform(*poles, n)
+    return Plant.from_tf([float(rng.uniform(*gain))], np.poly(roots), delay=delay)
+
+
+def random_ptc_fractions(rng, n, M, *, edge, gap):
+    """mu (N = n M changes, spacing > gap) and nu with n input changes before each nu_k."""
+    N = n * M
+    for _ in range(10_000):
+        mu = np.concatenate([[0.0], np.sort(rng.uniform(edge, 1 - edge, N - 1)), [1.0]])
+        if np.min(np.diff(mu)) > gap:
+            break
+    nu = [mu[n * k - 1] + rng.uniform(0.2, 0.9) * (mu[n * k] - mu[n * k - 1]) for k in range(1, M)]
+    return mu, [*nu, 1.0]

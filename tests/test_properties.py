@@ -13,21 +13,16 @@ from multirate import (
     open_loop_response,
     seek_trajectory,
 )
+from reference import random_ptc_fractions, random_relative_degree_n_plant
 
 
 def _plant(rng, n, delay):
-    roots = rng.uniform(-2.0, 0.5, n)
-    return Plant.from_tf([float(rng.uniform(0.5, 3.0))], np.poly(roots), delay=delay)
+    return random_relative_degree_n_plant(rng, n, poles=(-2.0, 0.5), gain=(0.5, 3.0), delay=delay)
 
 
 def _timing(rng, n, M):
-    N = n * M
-    for _ in range(100):
-        mu = np.concatenate([[0.0], np.sort(rng.uniform(0.02, 0.98, N - 1)), [1.0]])
-        if N == 1 or np.min(np.diff(mu)) > 0.03:
-            break
-    nu = [mu[n * k - 1] + rng.uniform(0.2, 0.9) * (mu[n * k] - mu[n * k - 1]) for k in range(1, M)]
-    return FrameTiming(float(rng.uniform(0.3, 1.5)), mu, [*nu, 1.0])
+    mu, nu = random_ptc_fractions(rng, n, M, edge=0.02, gap=0.03)
+    return FrameTiming(float(rng.uniform(0.3, 1.5)), mu, nu)
 
 
 @settings(max_examples=30, deadline=None)

@@ -15,24 +15,22 @@ from multirate import (
     sampled_trajectory,
     seek_trajectory,
 )
-from reference import SineTrajectory, integrate
+from reference import (
+    SineTrajectory,
+    integrate,
+    random_ptc_fractions,
+    random_relative_degree_n_plant,
+)
 
 
 def _plant_with_relative_degree_n(rng, n):
-    roots = rng.uniform(-2.0, 0.3, n)
-    return Plant.from_tf([float(rng.uniform(0.5, 2.0))], np.poly(roots))
+    return random_relative_degree_n_plant(rng, n, poles=(-2.0, 0.3), gain=(0.5, 2.0))
 
 
 def _timing(rng, n, M, uniform):
-    N = n * M
     if uniform:
-        return FrameTiming.uniform(1.0, inputs=N, states=M)
-    while True:
-        mu = np.concatenate([[0.0], np.sort(rng.uniform(0.03, 0.97, N - 1)), [1.0]])
-        if np.min(np.diff(mu)) > 0.02:
-            break
-    nu = [mu[n * k - 1] + rng.uniform(0.2, 0.9) * (mu[n * k] - mu[n * k - 1]) for k in range(1, M)]
-    return FrameTiming(1.0, mu, [*nu, 1.0])
+        return FrameTiming.uniform(1.0, inputs=n * M, states=M)
+    return FrameTiming(1.0, *random_ptc_fractions(rng, n, M, edge=0.03, gap=0.02))
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4])

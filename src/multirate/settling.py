@@ -24,6 +24,7 @@ from ._validation import check_integer, check_scalar, readonly
 from .lifting import lift
 from .loop import FrameLoop, frame_feedback
 from .plant import Plant, as_plant
+from .simulation import Feedforward
 from .systems import DiscreteSystem
 from .timing import FrameTiming
 
@@ -31,25 +32,19 @@ __all__ = ["SettlingController", "SettlingFeedforward", "design_settling_control
 
 
 @dataclass(frozen=True, eq=False)
-class SettlingFeedforward:
-    """A seek by settling control: reference step and initial controller state.
+class SettlingFeedforward(Feedforward):
+    """A seek by settling control: a :class:`multirate.Feedforward` plus the IVC state.
+
+    ``t`` are the sampling instants from ``t = 0``; ``u0`` is zero (no feedforward
+    input), shape (F, 1); ``y0`` is the target from ``t = 0`` on.
 
     Attributes
     ----------
-    t : ndarray, shape (F,)
-        Sampling instants from ``t = 0``.
-    u0 : ndarray, shape (F, 1)
-        Zero: there is no feedforward input.
-    y0 : ndarray, shape (F,)
-        The target, from ``t = 0`` on.
     state0 : ndarray, shape (q,)
         Initial controller state (IVC); pass as ``feedback_state0`` to
         :func:`multirate.simulate`.
     """
 
-    t: NDArray[np.float64]
-    u0: NDArray[np.float64]
-    y0: NDArray[np.float64]
     state0: NDArray[np.float64]
 
 
