@@ -11,9 +11,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_matrix
+from ._validation import as_matrix, fmt
 
-__all__ = ["held_input_gains", "zoh_blocks"]
+__all__ = ["held_input_gains", "response_from_rest", "zoh_blocks"]
 
 
 def zoh_blocks(
@@ -102,6 +102,8 @@ def held_input_gains(
     a = np.asarray(starts, dtype=float).reshape(-1)
     b = np.asarray(ends, dtype=float).reshape(-1)
     win = np.asarray(window, dtype=float).reshape(-1, 2)
+    if win.shape[0] and np.all(win[:, 0] == win[0, 0]):
+        return response_from_rest(A, B, a, b, win[0, 0], win[:, 1])[1]
     t0 = win[:, :1]
     t1 = win[:, 1:]
     a_c = np.clip(a[None, :], t0, t1)
@@ -113,3 +115,87 @@ def held_input_gains(
     k, p = win.shape[0], a.size
     n, m = gains.shape[1], gains.shape[2]
     return gains.reshape(k, p, n, m).transpose(0, 2, 1, 3).reshape(k, n, p * m)
+
+
+def response_from_rest(
+    A: ArrayLike,
+    B: ArrayLike,
+    starts: ArrayLike,
+    ends: ArrayLike,
+    t0: float,
+    times: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``x(t) = Phi(t) x(t0) + G(t) u`` at many times ``t >= t0``, with few exponentials.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Continuous plant matrices, shapes (n, n) and (n, m).
+    starts, ends : array_like, shape (p,)
+        Input ``e`` is held on ``[a_e, b_e)``, as in :func:`held_input_gains`.
+    t0 : float
+        Start of the propagation.
+    times : array_like, shape (k,)
+        Instants ``t >= t0``.
+
+    Returns
+    -------
+    Phi : ndarray, shape (k, n, n)
+        ``e^{A (t - t0)}``.
+    G : ndarray, shape (k, n, p * m)
+        Equal to ``held_input_gains(A, B, starts, ends, [[t0, t] for t in times])``.
+
+    Notes
+    -----
+    The interval ends cut ``[t0, max t]`` into pieces on which every input is either
+    on or off. The gains at the cuts ``c_k`` follow one from the other,
+    ``G(c_{k+1}) = e^{A d_k} G(c_k) + Gamma(d_k) S_k`` (``d_k`` the piece's length,
+    ``S_k`` selecting the inputs that are on in it), and the gain at each ``t`` follows
+    from the last cut before it the same way. That needs one block exponential per
+    piece and per ``t``, where the per-window formula of :func:`held_input_gains`
+    needs two per time and input; both are exact to rounding
+    (``e^{A s} e^{A r} = e^{A (s + r)}``). :func:`held_input_gains` uses this whenever
+    its windows share their start.
+
+    Examples
+    --------
+    A unit input held on [0, 1) of the double integrator, seen at t = 0.5 and 2:
+
+    >>> from multirate.discretize import response_from_rest
+    >>> Phi, G = response_from_rest([[0, 1], [0, 0]], [[0], [1]], [0.0], [1.0], 0.0, [0.5, 2.0])
+    >>> G[:, :, 0]  # one row per time: position, velocity
+    array([[0.125, 0.5  ],
+           [1.5  , 1.   ]])
+    """
+    A = as_matrix("A", A)
+    B = as_matrix("B", B, rows=A.shape[0])
+    a = np.asarray(starts, dtype=float).reshape(-1)
+    b = np.asarray(ends, dtype=float).reshape(-1)
+    t1 = np.asarray(times, dtype=float).reshape(-1)
+    t0 = float(t0)
+    if np.any(t1 < t0):
+        raise ValueError(f"times must be >= t0 = {t0:g}; got {fmt(t1[t1 < t0])}")
+    n, m = B.shape
+    p = a.size
+    if t1.size == 0:
+        return np.zeros((0, n, n)), np.zeros((0, n, p * m))
+    top = float(np.max(t1))  # inputs matter up to the latest time only
+    cuts = np.unique(np.clip(np.concatenate([[t0], a, b]), t0, top))
+    gaps = np.diff(cuts)
+    piece = np.searchsorted(cuts, t1, side="right") - 1  # last cut at or before t1
+    Phi, Gam = zoh_blocks(A, B, np.concatenate([gaps, t1 - cuts[piece]]))
+    on = (a[None, :] <= cuts[:, None]) & (b[None, :] > cuts[:, None])  # (cuts, p)
+    P_cut = np.empty((cuts.size, n, n))
+    P_cut[0] = np.eye(n)
+    G_cut = np.zeros((cuts.size, n, p * m))
+    for k in range(gaps.size):
+        P_cut[k + 1] = Phi[k] @ P_cut[k]
+        G_cut[k + 1] = Phi[k] @ G_cut[k]
+        for e in np.flatnonzero(on[k]):
+            G_cut[k + 1][:, e * m : (e + 1) * m] += Gam[k]
+    Phi_t, Gam_t = Phi[gaps.size :], Gam[gaps.size :]
+    out = Phi_t @ G_cut[piece]
+    for e in range(p):
+        sel = on[piece, e]
+        out[sel, :, e * m : (e + 1) * m] += Gam_t[sel]
+    return Phi_t @ P_cut[piece], out

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import SingularDesignError, fmt, readonly
-from .discretize import held_input_gains, zoh_blocks
+from .discretize import response_from_rest
 from .plant import Plant, as_plant
 from .timing import FrameTiming, _ensure_timing
 
@@ -268,9 +268,7 @@ def lift(plant: Any, timing: FrameTiming) -> LiftedPlant:
     starts0 = t.mu[:-1] * T
     ends0 = t.mu[1:] * T
     offsets = np.concatenate([[T], t.nu * T])
-    Phi, _ = zoh_blocks(p.A, p.B, offsets)
-    windows = np.column_stack([np.zeros_like(offsets), offsets])
-    G = held_input_gains(p.A, p.B, starts0, ends0, windows)
+    Phi, G = response_from_rest(p.A, p.B, starts0, ends0, 0.0, offsets)
     A = Phi[0]
     B = G[0]
     A_tilde = Phi[1:].reshape(-1, n)
@@ -351,8 +349,7 @@ def _state_map(
     """``x(i T_f + s) = Psi(s) [x(i T_f); past inputs; u[i]]`` for each offset ``s``."""
     starts, ends = _input_intervals(timing, plant.delay, past)
     s = np.asarray(offsets, dtype=float).reshape(-1)
-    Phi, _ = zoh_blocks(plant.A, plant.B, s)
-    G = held_input_gains(plant.A, plant.B, starts, ends, np.column_stack([np.zeros_like(s), s]))
+    Phi, G = response_from_rest(plant.A, plant.B, starts, ends, 0.0, s)
     return np.concatenate([Phi, G], axis=2)
 
 
