@@ -11,6 +11,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._blas import single_threaded_blas
 from ._validation import as_matrix, fmt
 
 __all__ = ["held_input_gains", "response_from_rest", "zoh_blocks"]
@@ -65,7 +66,11 @@ def zoh_blocks(
     block[:, :n, :n] = A
     block[:, :n, n:] = B
     block *= uniq[:, None, None]
-    E = scipy.linalg.expm(block) if uniq.size else block
+    if uniq.size:
+        with single_threaded_blas():
+            E = scipy.linalg.expm(block)
+    else:
+        E = block
     return E[inverse, :n, :n], E[inverse, :n, n:]
 
 

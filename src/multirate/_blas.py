@@ -1,0 +1,29 @@
+"""Single-threaded BLAS around the many tiny ``scipy.linalg`` calls of the library.
+
+The matrix exponentials of :mod:`multirate.discretize` are of order ``n + m`` (about
+ten), where BLAS threads only cost. They also hurt what follows: with the pip wheels,
+numpy and scipy each bring their own OpenBLAS, and the idle threads of scipy's pool
+keep spinning after a threaded call, competing with numpy's threads for the cores.
+Measured on 2 cores: the fine-grid matrix products of a 2000-run simulation took 31 ms
+right after an ``expm`` and 15 ms with the ``expm`` run single-threaded.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any
+
+from threadpoolctl import ThreadpoolController
+
+__all__ = ["single_threaded_blas"]
+
+
+@cache
+def _controller() -> ThreadpoolController:
+    # created on first use, once scipy.linalg (and its BLAS) is loaded
+    return ThreadpoolController()
+
+
+def single_threaded_blas() -> Any:
+    """Context manager: BLAS calls inside it run on one thread (restored on exit)."""
+    return _controller().limit(limits=1, user_api="blas")
