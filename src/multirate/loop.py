@@ -14,12 +14,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from .response import recurse
+from .response import recurse_driven
 from .systems import DiscreteSystem, as_discrete
 
-__all__ = ["FrameLoop", "closed_loop_matrix", "frame_feedback", "step_batched"]
+__all__ = ["FrameLoop", "closed_loop_matrix", "frame_feedback", "runs_first", "runs_last"]
 
 
 def frame_feedback(
@@ -104,33 +104,56 @@ class FrameLoop:
         z0: NDArray[np.float64],
         q0: NDArray[np.float64],
         batch: tuple[int, ...],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Without actuator nonlinearity: one linear recursion in ``w = [z; q]``.
 
-        ``w[i+1] = A_cl w[i] + G_u U0[i] + g_m m_bar[i] (+ G_d d_u[i])``; then
-        ``u = U0 + S D_K m_bar + C_u w``. Returns the frame states ``z``, the inputs
-        ``u`` and the sampled output ``y``.
+        ``w[i+1] = A_cl w[i] + Bx x[i]`` with the exogenous ``x = [U0; m_bar; d_u]``
+        (:func:`multirate.response.recurse_driven`); then
+        ``u = U0 + S D_K m_bar + S D_K H z + S C_K q``.
+
+        Returns
+        -------
+        v : ndarray, shape (F, n_z + N, R)
+            The frame vectors ``[z[i]; u[i]]`` (frame state and inputs) with the runs
+            last (``R = 1`` without a batch); see :func:`runs_first`.
+        y : ndarray, shape (F, R)
+            The sampled output ``H z[i]``.
         """
         Phi, Gam, H, K, S = self.Phi, self.Gam, self.H, self.K, self.S
         n_z, q, N = Phi.shape[-1], K.order, Gam.shape[-1]
-        SC, SD = S @ K.C, S @ K.D
-        A_cl = self.matrix()
-        nw = n_z + q
-        G_u = np.zeros((*Gam.shape[:-2], nw, N))
-        G_u[..., :n_z, :] = Gam
-        g_m = self.measurement_gain()
-        b = (U0 @ np.swapaxes(G_u, -1, -2)) + np.asarray(m_bar)[..., None] * g_m[..., None, :]
-        b = np.broadcast_to(b, (*batch, U0.shape[-2], nw))
-        if dU is not None and self.Gd is not None:
-            b = b + dU @ np.swapaxes(self.Gd, -1, -2) @ np.eye(n_z, nw)
-        w0 = np.concatenate([z0, q0], axis=-1)
-        w = step_batched(A_cl, w0, b) if Phi.ndim > 2 else recurse(A_cl, w0, b)[0]
-        zs = w[..., :n_z]
-        C_u = np.zeros((*H.shape[:-1], N, nw))  # u = ... + (S D_K H_w + [0, S C_K]) w
-        C_u[..., :, :n_z] = SD @ H[..., None, :]
-        C_u[..., :, n_z:] = SC
-        U = U0 + np.asarray(m_bar)[..., None] * SD[:, 0] + w @ np.swapaxes(C_u, -1, -2)
-        return zs, U, (zs @ H[..., None])[..., 0]
+        nw, F = n_z + q, U0.shape[-2]
+        R = batch[0] if batch else 1
+        SD = S @ K.D
+        nd = 0 if dU is None or self.Gd is None else N
+        nx = N + 1 + nd
+        # one array for the whole trajectory: per frame [w; U0; m_bar; d_u], runs last
+        traj = np.empty((F, nw + nx, R))
+        traj[0, :nw, :] = np.concatenate([z0, q0], axis=-1).reshape(-1, nw).T
+        traj[:, nw : nw + N, :] = runs_last(U0, 2)
+        traj[:, nw + N, :] = runs_last(m_bar, 1)
+        if nd:
+            traj[:, nw + N + 1 :, :] = runs_last(dU, 2)
+        lead = Gam.shape[:-2]
+        Bx = np.zeros((*lead, nw, nx))
+        Bx[..., :n_z, :N] = Gam
+        Bx[..., N] = self.measurement_gain()
+        if nd:
+            Bx[..., :n_z, N + 1 :] = self.Gd
+        recurse_driven(self.matrix(), Bx, traj)
+        # [z; u] = P [w; x]: z is the first part of w; u = S D_K H z + S C_K q + U0 + S D_K m
+        P = np.zeros((*lead, n_z + N, nw + nx))
+        P[..., :n_z, :n_z] = np.eye(n_z)
+        P[..., n_z:, :n_z] = SD @ H[..., None, :]
+        P[..., n_z:, n_z:nw] = S @ K.C
+        P[..., n_z:, nw : nw + N] = np.eye(N)
+        P[..., n_z:, nw + N] = SD[:, 0]
+        if lead:  # one plant per run: P[r] and H[r] act on run r
+            V = np.einsum("rmk,fkr->fmr", P, traj)
+            y = np.einsum("rk,fkr->fr", H, traj[:, :n_z, :])
+        else:
+            V = P @ traj
+            y = H @ traj[:, :n_z, :]
+        return V, y
 
     def run_stepwise(
         self,
@@ -141,35 +164,40 @@ class FrameLoop:
         q0: NDArray[np.float64],
         batch: tuple[int, ...],
         apply: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """With an actuator nonlinearity ``apply``: frame by frame, vectorized over runs."""
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """With an actuator nonlinearity ``apply``: frame by frame, vectorized over runs.
+
+        Returns the frame vectors ``[z; u]`` and ``y`` as :meth:`run_linear` does.
+        """
         Phi, Gam, H, K, S = self.Phi, self.Gam, self.H, self.K, self.S
         F, N, n_z = U0.shape[-2], Gam.shape[-1], Phi.shape[-1]
         SC, SD = S @ K.C, S @ K.D
-        zs = np.empty((*batch, F, n_z))
-        U = np.empty((*batch, F, N))
+        V = np.empty((*batch, F, n_z + N))
         m_all = np.broadcast_to(m_bar, (*batch, F))
         z, qk = z0.copy(), q0.copy()
         for i in range(F):
-            zs[..., i, :] = z
+            V[..., i, :n_z] = z
             m = np.einsum("...j,...j->...", H, z) + m_all[..., i]
             ui = apply(U0[..., i, :] + qk @ SC.T + m[..., None] * SD[:, 0])
-            U[..., i, :] = ui
+            V[..., i, n_z:] = ui
             qk = qk @ K.A.T + m[..., None] * K.B[:, 0]
             z = np.einsum("...ij,...j->...i", Phi, z) + np.einsum("...ij,...j->...i", Gam, ui)
             if dU is not None and self.Gd is not None:
                 z = z + np.einsum("...ij,...j->...i", self.Gd, dU[..., i, :])
-        return zs, U, np.einsum("...j,...fj->...f", H, zs)
+        y = np.einsum("...j,...fj->...f", H, V[..., :n_z])
+        return runs_last(V, 2), runs_last(y, 1)
 
 
-def step_batched(
-    A: NDArray[np.float64], w0: NDArray[np.float64], b: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """``w[i+1] = A_r w[i] + b[i]`` with one matrix per run (shape (R, q, q))."""
-    F = b.shape[-2]
-    w = np.empty_like(b)
-    x = np.array(w0, dtype=float)
-    for i in range(F):
-        w[:, i, :] = x
-        x = np.einsum("rij,rj->ri", A, x) + b[:, i, :]
-    return w
+def runs_last(a: ArrayLike, core: int) -> NDArray[np.float64]:
+    """View of ``a`` with its run axis moved last: (R, F, ...) to (F, ..., R).
+
+    ``core`` is the number of dimensions of one run's array; an ``a`` without the run
+    axis gets a last axis of length 1, which broadcasts over the runs.
+    """
+    a = np.asarray(a)
+    return np.moveaxis(a, 0, -1) if a.ndim == core + 1 else a[..., None]
+
+
+def runs_first(a: NDArray[np.float64], batch: tuple[int, ...]) -> NDArray[np.float64]:
+    """Inverse of :func:`runs_last`: (F, ..., R) to ``(*batch, F, ...)``, as a view."""
+    return np.moveaxis(a, -1, 0) if batch else a[..., 0]

@@ -10,7 +10,14 @@ from numpy.typing import ArrayLike, NDArray
 from ._validation import as_vector, check_integer, check_scalar, fmt, readonly
 from .lifting import LiftedPlant
 
-__all__ = ["OpenLoopResponse", "fine_offsets", "open_loop_response", "propagate", "recurse"]
+__all__ = [
+    "OpenLoopResponse",
+    "fine_offsets",
+    "open_loop_response",
+    "propagate",
+    "recurse",
+    "recurse_driven",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +83,9 @@ def propagate(
 
 
 _CHUNK = 32
+# From this many runs on, stepping frame by frame (vectorized over the runs) beats the
+# chunked recursion, whose work per step grows with the chunk length.
+_MANY_RUNS = 8
 
 
 def recurse(
@@ -141,6 +151,48 @@ def recurse(
     w = (free + forced[..., :L, :]).reshape(*batch, C * L, q)[..., :F, :]
     w_end = w[..., F - 1, :] @ A.T + b[..., F - 1, :]
     return w, w_end
+
+
+def recurse_driven(A: NDArray[np.float64], Bx: NDArray[np.float64], S: NDArray[np.float64]) -> None:
+    """Linear recursion ``w[i+1] = A w[i] + Bx x[i]`` for a batch of runs, in place.
+
+    Parameters
+    ----------
+    A : ndarray, shape (q, q) or (R, q, q)
+        Shared, or one matrix per run.
+    Bx : ndarray, shape (q, p) or (R, q, p)
+    S : ndarray, shape (F, q + p, R)
+        Frame by frame, the state ``w[i]`` (rows ``:q``) and the input ``x[i]`` (rows
+        ``q:``) of every run, the runs last. On entry ``S[0, :q]`` holds ``w[0]`` and
+        ``S[:, q:]`` the inputs; the states ``S[1:, :q]`` are filled in.
+
+    Notes
+    -----
+    With the runs as the last, contiguous axis every operation works on rows of ``R``
+    numbers, and one matrix product ``[A, Bx] @ [w[i]; x[i]]`` per frame advances all
+    runs. Few runs of a long recursion with a shared ``A`` go to :func:`recurse`
+    instead, which needs only ``F / L`` Python-level steps.
+    """
+    F, _, R = S.shape
+    q = A.shape[-1]
+    per_run = A.ndim == 3 or Bx.ndim == 3
+    if not per_run and R < _MANY_RUNS and F >= 4 * _CHUNK:
+        b = np.moveaxis(S[:, q:, :], -1, 0) @ Bx.T  # (R, F, q)
+        W = recurse(A, S[0, :q, :].T, b)[0]
+        S[:, :q, :] = np.moveaxis(W, 0, -1)
+        return
+    p = S.shape[1] - q
+    if per_run:  # A_ext[j, k, r]: row k, column j of run r's [A, Bx]
+        A_ext = np.concatenate(
+            [np.broadcast_to(A, (R, q, q)), np.broadcast_to(Bx, (R, q, p))], axis=-1
+        )
+        A_ext = np.ascontiguousarray(A_ext.transpose(2, 1, 0))
+        for i in range(F - 1):
+            np.einsum("jkr,jr->kr", A_ext, S[i], out=S[i + 1, :q])
+    else:
+        A_ext = np.concatenate([A, Bx], axis=-1)
+        for i in range(F - 1):
+            np.matmul(A_ext, S[i], out=S[i + 1, :q])
 
 
 def open_loop_response(

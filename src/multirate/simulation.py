@@ -21,7 +21,7 @@ from ._validation import as_vector, check_integer, check_scalar, fmt
 from .discretize import held_input_gains
 from .disturbance import DisturbanceModel, augment
 from .lifting import LiftedPlant, lift
-from .loop import FrameLoop, frame_feedback
+from .loop import FrameLoop, frame_feedback, runs_first, runs_last
 from .plant import Plant, as_plant
 from .response import fine_offsets
 from .signals import Signal
@@ -38,8 +38,9 @@ __all__ = [
 
 SignalLike = Signal | Callable[[NDArray[np.float64]], ArrayLike]
 
-# frames x runs handled per fine-grid GEMM: keeps temporaries small and cache friendly
-_BLOCK_ROWS = 8192
+# From this many numbers per frame (runs x frame-vector length) on, the fine grid is
+# computed frame by frame for all runs at once; below it, run by run.
+_WIDE = 1024
 
 
 @dataclass(frozen=True, eq=False)
@@ -496,9 +497,11 @@ def simulate(
 
     loop = FrameLoop(Phi, Gam, H, K, S, None if dU is None else Gd_full)
     if act.is_linear:
-        zs, U, y = loop.run_linear(U0, m_bar, dU, z0, q0, batch)
+        V_last, y_last = loop.run_linear(U0, m_bar, dU, z0, q0, batch)
     else:
-        zs, U, y = loop.run_stepwise(U0, m_bar, dU, z0, q0, batch, act.apply)
+        V_last, y_last = loop.run_stepwise(U0, m_bar, dU, z0, q0, batch, act.apply)
+    V, y = runs_first(V_last, batch), runs_first(y_last, batch)  # views, runs first
+    zs, U = V[..., :n_z], V[..., n_z:]
 
     y_meas = y - dy + (0.0 if noise is None else noise)
     y_ref = np.zeros(F) if reference is None else _eval_signal(reference, t, "reference")
@@ -512,7 +515,7 @@ def simulate(
         y_fine = np.zeros((*batch, 0))
     else:
         s = _fine_grid(L0, fine)
-        fine_vectors, fine_map, y_fine = _fine_outputs(lifted, s, n, zs, U, dU, batch)
+        fine_vectors, fine_map, y_fine = _fine_outputs(lifted, s, n, V_last, dU, batch)
         t_fine = (t[:, None] + s[None, :]).reshape(-1)
         if dist.output is not None:
             dy_fine = _frozen(_eval_signal(dist.output, t_fine, "output"))
@@ -573,16 +576,16 @@ def _fine_outputs(
     lifted: list[LiftedPlant],
     s: NDArray[np.float64],
     n: int,
-    zs: NDArray[np.float64],
-    U: NDArray[np.float64],
+    V_last: NDArray[np.float64],
     dU: NDArray[np.float64] | None,
     batch: tuple[int, ...],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Fine-grid output, and what the lazy fine-grid state needs.
 
     ``x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]``: one matrix for all offsets, so the
-    fine grid of every frame and run is a single matrix product. Returns the frame
-    vectors, the state map (for ``x_fine``) and ``y_fine``.
+    fine grid of every frame and run is a matrix product. ``V_last`` holds the frame
+    vectors ``[z; u]`` with the runs last (F, n_z + N, R). Returns the frame vectors
+    with the runs first, the state map (for ``x_fine``) and ``y_fine``.
     """
     stack = len(lifted) > 1
     mu, T = lifted[0].timing.mu, lifted[0].period
@@ -590,9 +593,7 @@ def _fine_outputs(
     def per_plant(fn: Callable[[LiftedPlant], NDArray[np.float64]]) -> NDArray[np.float64]:
         return _per_plant(lifted, fn)
 
-    F, Kf = zs.shape[-2], s.size
     psi = per_plant(lambda L: L.state_map(s)[:, :n, :])  # (..., K, n, n_z + N)
-    parts = [zs, U]
     if dU is not None:
         window = np.column_stack([np.zeros_like(s), s])
         gd = per_plant(
@@ -601,22 +602,28 @@ def _fine_outputs(
             ]
         )
         psi = np.concatenate([psi, gd], axis=-1)
-        parts.append(dU)
-    vectors = np.concatenate(parts, axis=-1)  # (..., F, m)
-    fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], psi.shape[-1], Kf * n)
-    out_map = np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])  # (..., m, K)
-    if stack:
-        return vectors, fine_map, (vectors @ out_map).reshape(*batch, F * Kf)
-    # GEMMs over all frames, a block of runs at a time (bounded temporaries)
-    m = vectors.shape[-1]
-    y_fine = np.empty((*batch, F * Kf))
-    flat_v = vectors.reshape(-1, F, m)
-    flat_y = y_fine.reshape(-1, F, Kf)
-    block = max(1, _BLOCK_ROWS // F)
-    for r0 in range(0, flat_v.shape[0], block):
-        r1 = min(r0 + block, flat_v.shape[0])
-        np.matmul(flat_v[r0:r1].reshape(-1, m), out_map, out=flat_y[r0:r1].reshape(-1, Kf))
-    return vectors, fine_map, y_fine
+        F, _, R = V_last.shape
+        d_last = np.broadcast_to(runs_last(dU, 2), (F, dU.shape[-1], R))
+        V_last = np.concatenate([V_last, d_last], axis=1)
+    F, m, R = V_last.shape
+    Kf = s.size
+    fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], m, Kf * n)
+    out_map = np.ascontiguousarray(  # (..., m, K); BLAS needs it contiguous
+        np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])
+    )
+    y_fine = np.empty((R, F, Kf))
+    if stack or R * m < _WIDE:
+        # runs first, then one product per run (or one for all runs)
+        vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, F, m)
+        np.matmul(vectors, out_map, out=y_fine)
+    else:
+        # many runs: one product per frame, all runs at once, straight into place
+        for i in range(F):
+            np.matmul(V_last[i].T, out_map, out=y_fine[:, i, :])
+        vectors = np.moveaxis(V_last, -1, 0)
+    if not batch:
+        vectors, y_fine = vectors[0], y_fine[0]
+    return vectors, fine_map, y_fine.reshape(*batch, F * Kf)
 
 
 def _eval_signal(sig: Any, t: NDArray[np.float64], name: str) -> NDArray[np.float64]:
