@@ -121,3 +121,31 @@ def test_bad_inputs():
         TypeError, match=r"lifted must be a multirate.LiftedPlant \(use multirate.lift"
     ):
         open_loop_response(Plant.modal(1.0, [0], [0], [1]), np.zeros((2, 2)))
+
+
+@pytest.mark.parametrize(
+    ("runs", "frames", "per_run"),
+    [(1, 300, False), (3, 200, False), (20, 30, False), (5, 40, True)],
+    ids=["one-long-chunked", "few-long-chunked", "many-stepped", "per-run-matrices"],
+)
+def test_recurse_driven_equals_plain_loop(runs, frames, per_run):
+    from multirate.response import recurse_driven
+
+    rng = np.random.default_rng(runs * 1000 + frames)
+    q, p = 4, 3
+    shape = (runs, q, q) if per_run else (q, q)
+    A = 0.9 * np.linalg.qr(rng.standard_normal(shape))[0]  # stable, so 300 steps stay O(1)
+    Bx = rng.standard_normal((runs, q, p) if per_run else (q, p))
+    S = np.empty((frames, q + p, runs))
+    S[:, q:, :] = rng.standard_normal((frames, p, runs))
+    S[0, :q, :] = rng.standard_normal((q, runs))
+    want = np.empty((frames, q, runs))
+    for r in range(runs):
+        Ar = A[r] if per_run else A
+        Br = Bx[r] if per_run else Bx
+        w = S[0, :q, r].copy()
+        for i in range(frames):
+            want[i, :, r] = w
+            w = Ar @ w + Br @ S[i, q:, r]
+    recurse_driven(A, Bx, S)
+    np.testing.assert_allclose(S[:, :q, :], want, rtol=1e-11, atol=1e-12)

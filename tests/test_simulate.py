@@ -163,6 +163,8 @@ def test_batch_runs_equal_individual_runs():
         )
         np.testing.assert_allclose(batch.y[r], one.y, rtol=1e-11, atol=1e-13)
         np.testing.assert_allclose(batch.e_fine[r], one.e_fine, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(batch.x_fine[r], one.x_fine, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(batch.u[r], one.u, rtol=1e-11, atol=1e-13)
 
     # seeded noise on one plant: runs differ, reproducibly
     def noisy():
@@ -181,6 +183,43 @@ def test_batch_runs_equal_individual_runs():
     np.testing.assert_array_equal(a.y, b.y)
     assert not np.allclose(a.y[0], a.y[1])
     assert a.t_fine.size == 0 and a.y_fine.shape == (4, 0)
+
+
+@pytest.mark.parametrize(
+    ("runs", "frames"), [(120, 6), (3, 150)], ids=["many-runs", "few-runs-long"]
+)
+def test_every_batch_path_equals_single_runs(runs, frames):
+    """Many runs take the frame-by-frame products, few long runs the chunked recursion;
+    both, with a held input disturbance per run, equal the runs simulated one by one."""
+    timing = FrameTiming(1.0, [0, 0.3, 0.55, 1.0], [1.0])
+    plant = Plant.modal(2.0, [0.0, 1.3], [0.0, 0.1], [1.0, -0.3], delay=0.37)
+    ctrl = DiscreteSystem([[0.5]], [[1.0]], [[-0.02]], [[-0.15]], dt=1.0)
+    rng = np.random.default_rng(11)
+    noise = 0.01 * rng.standard_normal((runs, frames))
+    du = 0.05 * rng.standard_normal((runs, frames, 3))
+    u0 = 0.1 * np.sin(0.2 * np.arange(frames))[:, None] * np.ones(3)
+    ff = Feedforward(np.arange(float(frames)), u0, np.zeros(frames))
+    batch = simulate(
+        plant,
+        timing,
+        feedforward=ff,
+        feedback=ctrl,
+        disturbances=Disturbances(input=du, noise=noise),
+        fine=2,
+    )
+    for r in (0, runs // 2, runs - 1):
+        one = simulate(
+            plant,
+            timing,
+            feedforward=ff,
+            feedback=ctrl,
+            disturbances=Disturbances(input=du[r], noise=noise[r]),
+            fine=2,
+        )
+        for name in ("y", "u", "x", "y_fine", "x_fine"):
+            np.testing.assert_allclose(
+                getattr(batch, name)[r], getattr(one, name), rtol=1e-10, atol=1e-12, err_msg=name
+            )
 
 
 def test_nonlinear_path_equals_linear_path_when_inactive_and_limits_when_active():
