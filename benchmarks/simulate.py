@@ -12,6 +12,11 @@ ends with `speedup_batched_vs_loop: <ratio>`.
 
 Targets (issue 4): batched Monte Carlo >= 50x faster than the loop; 100,000 frames
 in < 1 s on one core; peak memory of the long run < 200 MB with frame-rate output.
+
+Timings are the best of several calls, for the loop too. Two more lines put the Monte
+Carlo ratio in context: the time to allocate and write the fine-grid output array
+once (``np.ones`` of its shape), which bounds what any implementation can reach, and
+the same Monte Carlo keeping only the frame-rate signals (``fine=None``).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import tracemalloc
 
 import control
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 import multirate as mr
 from multirate import hdd
@@ -72,9 +78,8 @@ def _loop(plant, timing, ff, c2, noise, fine):
 
 
 def _timeit(fn, repeat=5):
-    """Best of ``repeat`` calls; the previous result is released before each call so that
-    every call reuses the memory of the last (a first touch of fresh memory costs the same
-    for both implementations and says nothing about them)."""
+    """Best of ``repeat`` calls (the least disturbed by the rest of the machine); the
+    previous result is released before each call."""
     best = np.inf
     out = None
     for _ in range(repeat):
@@ -95,43 +100,39 @@ def main() -> None:
     rng = np.random.default_rng(0)
     sigma = 0.01
 
-    # (a) one long run
+    # (a) one long run, frame-rate output, on one core
     timing, ff, c2, _ = _setup(long_frames)
     noise_a = sigma * rng.standard_normal((1, ff.t.size))
     dist_a = Disturbances(noise=noise_a[0])
 
-    def batched_a():
+    def batched_a(fine=None):
         return mr.simulate(
-            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_a, fine=None
+            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_a, fine=fine
         )
 
-    t_a, sim_a = _timeit(batched_a)
+    with threadpool_limits(limits=1):
+        t_a, sim_a = _timeit(batched_a)
+        t_a_fine, _ = _timeit(lambda: batched_a(FINE), repeat=2)
     tracemalloc.start()
     batched_a()
     _, peak_a = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    t_loop_a, (y_loop_a, _) = _timeit(lambda: _loop(plant, timing, ff, c2, noise_a, 0), repeat=1)
+    t_loop_a, (y_loop_a, _) = _timeit(lambda: _loop(plant, timing, ff, c2, noise_a, 0), repeat=2)
     err_a = float(np.max(np.abs(sim_a.y - y_loop_a[0])))
-    t_a_fine, _ = _timeit(
-        lambda: mr.simulate(
-            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_a, fine=FINE
-        ),
-        repeat=1,
-    )
 
-    # (b) Monte Carlo: many short seeks in one batch
+    # (b) Monte Carlo: many short seeks in one batch, fine grid kept
     timing, ff, c2, _ = _setup(seek_frames)
     noise_b = sigma * rng.standard_normal((seeks, ff.t.size))
     dist_b = Disturbances(noise=noise_b)
 
-    def batched_b():
+    def batched_b(fine=FINE):
         return mr.simulate(
-            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_b, fine=FINE
+            plant, timing, feedforward=ff, feedback=c2, disturbances=dist_b, fine=fine
         )
 
     t_b, sim_b = _timeit(batched_b)
     t_loop_b, (y_loop_b, yf_loop_b) = _timeit(
-        lambda: _loop(plant, timing, ff, c2, noise_b, FINE), repeat=1
+        lambda: _loop(plant, timing, ff, c2, noise_b, FINE), repeat=3
     )
     err_b = float(
         max(
@@ -139,16 +140,29 @@ def main() -> None:
             np.max(np.abs(sim_b.y_fine - yf_loop_b.reshape(seeks, -1))),
         )
     )
+    # what no implementation can beat: allocating and writing the fine-grid output once
+    shape = sim_b.y_fine.shape
+    t_floor, _ = _timeit(lambda: np.ones(shape), repeat=10)
+    # the same Monte Carlo keeping only the frame-rate signals
+    t_b_rate, _ = _timeit(lambda: batched_b(None))
+    t_loop_b_rate, _ = _timeit(lambda: _loop(plant, timing, ff, c2, noise_b, 0), repeat=3)
 
     print(f"frames_long_run: {long_frames}")
-    print(f"long_run_frame_rate_s: {t_a:.4f}")
-    print(f"long_run_with_fine_grid_s: {t_a_fine:.4f}")
+    print(f"long_run_frame_rate_one_core_s: {t_a:.4f}")
+    print(f"long_run_with_fine_grid_one_core_s: {t_a_fine:.4f}")
     print(f"long_run_loop_s: {t_loop_a:.4f}")
     print(f"speedup_long_run_vs_loop: {t_loop_a / t_a:.1f}")
     print(f"long_run_peak_memory_mb: {peak_a / 2**20:.1f}")
     print(f"long_run_max_abs_difference_trk: {err_a:.3g}")
     print(f"seeks_in_batch: {seeks}")
     print(f"frames_per_seek: {sim_b.t.size}")
+    print(f"fine_points_per_seek: {shape[-1]}")
+    print(f"fine_output_mb: {np.prod(shape) * 8 / 2**20:.1f}")
+    print(f"fine_output_allocate_and_write_s: {t_floor:.4f}")
+    print(f"speedup_bound_from_output_write: {t_loop_b / t_floor:.1f}")
+    print(f"batched_monte_carlo_frame_rate_only_s: {t_b_rate:.4f}")
+    print(f"loop_monte_carlo_frame_rate_only_s: {t_loop_b_rate:.4f}")
+    print(f"speedup_batched_vs_loop_frame_rate_only: {t_loop_b_rate / t_b_rate:.1f}")
     print(f"batched_monte_carlo_s: {t_b:.4f}")
     print(f"loop_monte_carlo_s: {t_loop_b:.4f}")
     print(f"monte_carlo_max_abs_difference_trk: {err_b:.3g}")

@@ -88,3 +88,20 @@ def test_response_from_rest_semigroup(seed, n, p):
 def test_response_from_rest_rejects_times_before_start():
     with pytest.raises(ValueError, match=r"times must be >= t0 = 1"):
         response_from_rest([[0.0]], [[1.0]], [0.0], [1.0], 1.0, [0.5, 2.0])
+
+
+def test_exponentials_leave_the_blas_thread_counts_as_they_were():
+    """zoh_blocks runs expm single-threaded and restores the caller's settings, also when
+    called from several threads at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from threadpoolctl import threadpool_info
+
+    from multirate.discretize import zoh_blocks
+
+    before = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+    A, B = [[0.0, 1.0], [-2.0, -0.3]], [[0.0], [1.0]]
+    with ThreadPoolExecutor(4) as pool:
+        list(pool.map(lambda k: zoh_blocks(A, B, np.linspace(0, 1, 5 + k)), range(40)))
+    after = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+    assert after == before

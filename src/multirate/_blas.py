@@ -10,8 +10,10 @@ right after an ``expm`` and 15 ms with the ``expm`` run single-threaded.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import cache
-from typing import Any
 
 from threadpoolctl import ThreadpoolController
 
@@ -24,6 +26,17 @@ def _controller() -> ThreadpoolController:
     return ThreadpoolController()
 
 
-def single_threaded_blas() -> Any:
-    """Context manager: BLAS calls inside it run on one thread (restored on exit)."""
-    return _controller().limit(limits=1, user_api="blas")
+# threadpoolctl saves and restores a process-wide setting: one thread at a time, so
+# that concurrent callers cannot restore each other's "one thread" for good
+_LOCK = threading.RLock()
+
+
+@contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """Context manager: BLAS calls inside it run on one thread (restored on exit).
+
+    The limit is process-wide while it lasts (a few milliseconds at most here), so
+    BLAS work in other threads meanwhile runs single-threaded too.
+    """
+    with _LOCK, _controller().limit(limits=1, user_api="blas"):
+        yield
