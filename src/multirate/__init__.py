@@ -7,7 +7,7 @@ simulator and the paper's hard-disk-drive study.
 
 from . import analysis, disturbance, hdd, signals
 from ._validation import SingularDesignError
-from .discretize import held_input_gains, zoh_blocks
+from .discretize import held_input_gains, response_from_rest, zoh_blocks
 from .dob import SingleRateDOB, design_single_rate_dob
 from .lifting import LiftedPlant, lift
 from .pdr import (
@@ -76,6 +76,7 @@ __all__ = [
     "lift",
     "open_loop_response",
     "reference_model_trajectory",
+    "response_from_rest",
     "sampled_trajectory",
     "seek_trajectory",
     "signals",

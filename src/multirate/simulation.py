@@ -38,8 +38,9 @@ __all__ = [
 
 SignalLike = Signal | Callable[[NDArray[np.float64]], ArrayLike]
 
-# From this many numbers per frame (runs x frame-vector length) on, the fine grid is
-# computed frame by frame for all runs at once; below it, run by run.
+# From this many numbers per frame (runs x frame-vector length) on, the fine grid is one
+# product per frame for all runs, written in place; below it, the frame vectors are first
+# put runs-first and all frames of all runs are one product.
 _WIDE = 1024
 
 
@@ -608,12 +609,10 @@ def _fine_outputs(
     F, m, R = V_last.shape
     Kf = s.size
     fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], m, Kf * n)
-    out_map = np.ascontiguousarray(  # (..., m, K); BLAS needs it contiguous
-        np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])
-    )
+    out_map = np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])  # (..., m, K)
     y_fine = np.empty((R, F, Kf))
     if stack or R * m < _WIDE:
-        # runs first, then one product per run (or one for all runs)
+        # runs first, then one product (one per run for a batch of plants)
         vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, F, m)
         np.matmul(vectors, out_map, out=y_fine)
     else:
