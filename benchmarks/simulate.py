@@ -1,22 +1,31 @@
-"""Speed of multirate.simulate against a straightforward per-step NumPy loop.
+"""Speed of multirate.simulate against straightforward per-step NumPy loops.
 
 Run by hand (not in CI):  python benchmarks/simulate.py [--quick]
 
 The case is the paper's HDD seek loop: the true plant with its 2.7 kHz resonance and
 76.7 us delay, PTC feedforward (N = 4), a single-rate lead feedback, measurement
-noise, 20 fine points per input interval. Both implementations do the same exact
-propagation (the same lifted matrices and fine-grid state maps); the baseline steps
-frame by frame and run by run in Python, as a hand-written simulation would. The
-script checks that both give the same signals, then prints `name: value` lines and
-ends with `speedup_batched_vs_loop: <ratio>`.
+noise, 20 fine points per input interval. Two loops, run by run in Python as a
+hand-written simulation would, give the reference:
 
-Targets (issue 4): batched Monte Carlo >= 50x faster than the loop; 100,000 frames
-in < 1 s on one core; peak memory of the long run < 200 MB with frame-rate output.
+* ``loop`` (the headline ``speedup_batched_vs_loop``) steps one *frame* at a time with
+  the same lifted matrices and fine-grid output map as the batched call: the strongest
+  per-step baseline, a handful of NumPy calls per frame.
+* ``input_interval_loop`` is "per step" read literally: within each frame it steps
+  one constant-input piece of the delayed plant at a time (the delayed inputs switch
+  inside the frame), with the exact exponentials of every piece precomputed.
 
-Timings are the best of several calls, for the loop too. Two more lines put the Monte
-Carlo ratio in context: the time to allocate and write the fine-grid output array
-once (``np.ones`` of its shape), which bounds what any implementation can reach, and
-the same Monte Carlo keeping only the frame-rate signals (``fine=None``).
+The script checks that all three give the same signals, then prints `name: value`
+lines and ends with `speedup_batched_vs_loop: <ratio>`.
+
+Targets (issue 4): batched Monte Carlo >= 50x faster than the per-step loop; 100,000
+frames in < 1 s on one core; peak memory of the long run < 200 MB with frame-rate
+output.
+
+Timings are the best of several calls, for the loops too. Two more lines put the
+Monte Carlo ratio in context: the time to allocate and write the fine-grid output
+array once (``np.ones`` of its shape), which bounds what any implementation can reach
+against ``loop``, and the same Monte Carlo keeping only the frame-rate signals
+(``fine=None``).
 """
 
 from __future__ import annotations
@@ -49,7 +58,7 @@ def _setup(frames: int):
 
 
 def _loop(plant, timing, ff, c2, noise, fine):
-    """Per-step reference: one frame at a time, one run at a time.
+    """Per-frame reference: one frame at a time, one run at a time.
 
     It computes the same outputs as the batched call (sampled y and the fine-grid y,
     through the same precomputed exact output map C Psi); the fine-grid states, which
@@ -74,6 +83,52 @@ def _loop(plant, timing, ff, c2, noise, fine):
                 yf_all[r, i] = out_map @ np.concatenate([z, u])
             y_all[r, i] = y
             z = L.frame_A @ z + L.frame_B @ u
+    return y_all, yf_all
+
+
+def _interval_loop(plant, timing, ff, c2, noise, fine):
+    """The issue's "per-step" read literally: one run, one frame, and within the frame
+    one constant-input piece of the plant at a time (the delayed inputs switch inside
+    the frame), with the exact exponentials of each piece and of the fine points in it
+    precomputed. Same outputs as :func:`_loop`, more Python steps per frame."""
+    T, tau, mu, N = timing.period, plant.delay, timing.mu, timing.N
+    n = plant.order
+    lags = range(int(np.ceil(tau / T)) + 2)
+    # every input u_j[i - lag] switches on at offset (mu_{j-1} - lag) T + tau from i T
+    events = [((mu[j - 1] - lag) * T + tau, lag, j) for lag in lags for j in range(1, N + 1)]
+    inside = sorted(e for e in events if 0 < e[0] < T)
+    first = max(e for e in events if e[0] <= 0)  # acting at the frame instant
+    pieces = [(0.0, first[1], first[2]), *inside]  # (start offset, lag, j)
+    ends = [p[0] for p in pieces[1:]] + [T]
+    Phi, Gam = mr.zoh_blocks(plant.A, plant.B, np.subtract(ends, [p[0] for p in pieces]))
+    s = fine_offsets(mr.lift(plant, timing), fine) if fine else np.zeros(0)
+    which = np.searchsorted([p[0] for p in pieces], s, side="right") - 1
+    Pf, Gf = mr.zoh_blocks(plant.A, plant.B, s - np.array([pieces[k][0] for k in which]))
+    c = plant.C[0]
+    fine_maps = [
+        (np.flatnonzero(which == k), c @ Pf[which == k], (c @ Gf[which == k])[:, 0])
+        for k in range(len(pieces))
+    ]
+    R, F = noise.shape
+    y_all = np.empty((R, F))
+    yf_all = np.empty((R, F, s.size)) if fine else None
+    for r in range(R):
+        x = np.zeros(n)
+        q = np.zeros(c2.order)
+        u_hist = []
+        for i in range(F):
+            y = c @ x
+            m = y + noise[r, i] - ff.y0[i]
+            v = c2.C @ q + c2.D[:, 0] * m
+            u_hist.append(ff.u0[i] + v[0])
+            q = c2.A @ q + c2.B[:, 0] * m
+            y_all[r, i] = y
+            for k, (_, lag, j) in enumerate(pieces):
+                u_act = u_hist[i - lag][j - 1] if i >= lag else 0.0
+                if fine:
+                    idx, cp, cg = fine_maps[k]
+                    yf_all[r, i, idx] = cp @ x + cg * u_act
+                x = Phi[k] @ x + Gam[k][:, 0] * u_act
     return y_all, yf_all
 
 
@@ -140,6 +195,15 @@ def main() -> None:
             np.max(np.abs(sim_b.y_fine - yf_loop_b.reshape(seeks, -1))),
         )
     )
+    t_iloop_b, (y_iloop_b, yf_iloop_b) = _timeit(
+        lambda: _interval_loop(plant, timing, ff, c2, noise_b, FINE), repeat=2
+    )
+    err_i = float(
+        max(
+            np.max(np.abs(sim_b.y - y_iloop_b)),
+            np.max(np.abs(sim_b.y_fine - yf_iloop_b.reshape(seeks, -1))),
+        )
+    )
     # what no implementation can beat: allocating and writing the fine-grid output once
     shape = sim_b.y_fine.shape
     t_floor, _ = _timeit(lambda: np.ones(shape), repeat=10)
@@ -166,6 +230,9 @@ def main() -> None:
     print(f"batched_monte_carlo_s: {t_b:.4f}")
     print(f"loop_monte_carlo_s: {t_loop_b:.4f}")
     print(f"monte_carlo_max_abs_difference_trk: {err_b:.3g}")
+    print(f"input_interval_loop_monte_carlo_s: {t_iloop_b:.4f}")
+    print(f"input_interval_loop_max_abs_difference_trk: {err_i:.3g}")
+    print(f"speedup_batched_vs_input_interval_loop: {t_iloop_b / t_b:.1f}")
     print(f"speedup_batched_vs_loop: {t_loop_b / t_b:.1f}")
 
 
