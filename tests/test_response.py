@@ -125,11 +125,13 @@ def test_bad_inputs():
 
 @pytest.mark.parametrize(
     ("runs", "frames", "per_run"),
-    [(1, 300, False), (3, 200, False), (20, 30, False), (5, 40, True)],
+    [(1, 600, False), (3, 4700, False), (20, 30, False), (5, 40, True)],
     ids=["one-long-chunked", "few-long-chunked", "many-stepped", "per-run-matrices"],
 )
 def test_recurse_driven_equals_plain_loop(runs, frames, per_run):
-    from multirate.response import recurse_driven
+    from multirate.response import _chunked_is_faster, recurse_driven
+
+    assert _chunked_is_faster(runs, frames) == (runs < 5 and not per_run)  # both paths run
 
     rng = np.random.default_rng(runs * 1000 + frames)
     q, p = 4, 3

@@ -186,7 +186,7 @@ def test_batch_runs_equal_individual_runs():
 
 
 @pytest.mark.parametrize(
-    ("runs", "frames"), [(120, 6), (3, 150)], ids=["many-runs", "few-runs-long"]
+    ("runs", "frames"), [(120, 6), (2, 2100)], ids=["many-runs", "few-runs-long"]
 )
 def test_every_batch_path_equals_single_runs(runs, frames):
     """Many runs take the frame-by-frame products, few long runs the chunked recursion;

@@ -83,9 +83,15 @@ def propagate(
 
 
 _CHUNK = 32
-# From this many runs on, stepping frame by frame (vectorized over the runs) beats the
-# chunked recursion, whose work per step grows with the chunk length.
-_MANY_RUNS = 8
+# When the chunked recursion beats stepping frame by frame (measured, q = 8 states):
+# for one run from about 400 frames, for 2 and 4 runs from about 2,000 and 5,000; from
+# 8 runs on never, as its work per step grows with the chunk length and the runs.
+_CHUNK_RUNS = 4
+_CHUNK_FRAMES = 512  # times the number of runs squared
+
+
+def _chunked_is_faster(runs: int, frames: int) -> bool:
+    return runs <= _CHUNK_RUNS and frames >= _CHUNK_FRAMES * runs * runs
 
 
 def recurse(
@@ -176,7 +182,7 @@ def recurse_driven(A: NDArray[np.float64], Bx: NDArray[np.float64], S: NDArray[n
     F, _, R = S.shape
     q = A.shape[-1]
     per_run = A.ndim == 3 or Bx.ndim == 3
-    if not per_run and R < _MANY_RUNS and F >= 4 * _CHUNK:
+    if not per_run and _chunked_is_faster(R, F):
         b = np.moveaxis(S[:, q:, :], -1, 0) @ Bx.T  # (R, F, q)
         W = recurse(A, S[0, :q, :].T, b)[0]
         S[:, :q, :] = np.moveaxis(W, 0, -1)
