@@ -11,7 +11,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import check_integer, check_scalar, readonly
-from .discretize import held_input_gains
+from .discretize import response_from_rest
 from .lifting import LiftedPlant, lift
 from .response import propagate
 from .systems import DiscreteSystem, as_discrete, fir
@@ -104,10 +104,10 @@ class PerfectTrackingController:
         d = int(np.floor(tau / T + 1e-12))
         eps = max(tau - d * T, 0.0)
         s = T - eps
-        Phi_s = scipy.linalg.expm(L.plant.A * s)
-        G_s = held_input_gains(
-            L.plant.A, L.plant.B, L.timing.mu[:-1] * T, L.timing.mu[1:] * T, [[0.0, s]]
-        )[0]
+        Phi, G = response_from_rest(
+            L.plant.A, L.plant.B, L.timing.mu[:-1] * T, L.timing.mu[1:] * T, 0.0, [s]
+        )
+        Phi_s, G_s = Phi[0], G[0]
         C = L.C
         taps = [np.zeros((1, L.N))] * (d + 1) + [C @ G_s, C @ (Phi_s + G_s @ F) @ L.B]
         return M, fir(taps, dt)
