@@ -132,6 +132,16 @@ def _interval_loop(plant, timing, ff, c2, noise, fine):
     return y_all, yf_all
 
 
+def _max_difference(sim, y, y_fine):
+    """Largest gap between a batched result and a loop's sampled and fine-grid outputs."""
+    return float(
+        max(
+            np.max(np.abs(sim.y - y)),
+            np.max(np.abs(sim.y_fine - y_fine.reshape(sim.y_fine.shape))),
+        )
+    )
+
+
 def _timeit(fn, repeat=5):
     """Best of ``repeat`` calls (the least disturbed by the rest of the machine); the
     previous result is released before each call."""
@@ -189,21 +199,11 @@ def main() -> None:
     t_loop_b, (y_loop_b, yf_loop_b) = _timeit(
         lambda: _loop(plant, timing, ff, c2, noise_b, FINE), repeat=3
     )
-    err_b = float(
-        max(
-            np.max(np.abs(sim_b.y - y_loop_b)),
-            np.max(np.abs(sim_b.y_fine - yf_loop_b.reshape(seeks, -1))),
-        )
-    )
+    err_b = _max_difference(sim_b, y_loop_b, yf_loop_b)
     t_iloop_b, (y_iloop_b, yf_iloop_b) = _timeit(
         lambda: _interval_loop(plant, timing, ff, c2, noise_b, FINE), repeat=2
     )
-    err_i = float(
-        max(
-            np.max(np.abs(sim_b.y - y_iloop_b)),
-            np.max(np.abs(sim_b.y_fine - yf_iloop_b.reshape(seeks, -1))),
-        )
-    )
+    err_i = _max_difference(sim_b, y_iloop_b, yf_iloop_b)
     # what no implementation can beat: allocating and writing the fine-grid output once
     shape = sim_b.y_fine.shape
     t_floor, _ = _timeit(lambda: np.ones(shape), repeat=10)
