@@ -1,9 +1,9 @@
 import control
 import numpy as np
 import pytest
+from multirate.metrics import pes_statistics, seek_time, settling_time, tracking_error
 
 from multirate import (
-    DiscreteSystem,
     Disturbances,
     FrameTiming,
     Plant,
@@ -13,15 +13,7 @@ from multirate import (
     seek_trajectory,
     simulate,
 )
-from multirate.analysis import (
-    loop_margins,
-    loop_response,
-    pes_statistics,
-    seek_time,
-    settling_time,
-    sinusoidal_steady_state,
-    tracking_error,
-)
+from multirate.analysis import loop_margins, loop_response, sinusoidal_steady_state
 from multirate.signals import sinusoid
 from reference import SineTrajectory
 
@@ -31,7 +23,7 @@ T = hdd.SAMPLING_PERIOD
 def _lead(k=0.02, a=0.9, b=0.3):
     """A stabilizing lead for the delayed HDD model: C = k (z - a)/(z - b), paper sign -C."""
     c = control.tf([k, -k * a], [1, -b], T)
-    return c, DiscreteSystem.from_control(-c)
+    return c, -c
 
 
 def test_settling_time_cases():

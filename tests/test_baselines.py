@@ -11,10 +11,10 @@ from multirate import (
     design_pi_lead,
     design_single_rate_dob,
     design_zpetc,
-    disturbance,
     hdd,
     lift,
     seek_trajectory,
+    signals,
     simulate,
 )
 from multirate.analysis import loop_margins, sinusoidal_steady_state
@@ -99,7 +99,7 @@ def test_zpetc_feedforward_alignment_and_simulation():
     np.testing.assert_allclose(sim.y, ff.y0, atol=1e-12)
     arr = z.feedforward(traj(np.arange(15) * T))
     np.testing.assert_allclose(arr.u0[:10], ff.u0[:10], atol=1e-12)
-    with pytest.raises(ValueError, match=r"samples must be an integer >= 1 for a trajectory"):
+    with pytest.raises(ValueError, match=r"frames must be an integer >= 1 for a trajectory"):
         z.feedforward(traj)
 
 
@@ -119,12 +119,16 @@ def test_pi_lead_meets_the_request_on_the_delayed_plant(fc, pm):
     assert abs(c.phase_margin_deg - pm) < 0.5
     # independent reference: python-control on the series connection
     P = lift(hdd.nominal_plant(), FrameTiming.uniform(T, inputs=1)).to_control()
-    gm, pm_ref, _, _, wgc, _ = control.stability_margins(P * c.to_control(), method="frd")
+    gm, pm_ref, _, _, wgc, _ = control.stability_margins(P * c.error_controller, method="frd")
     assert pm_ref == pytest.approx(c.phase_margin_deg, abs=1e-4)
     assert wgc / (2 * np.pi) == pytest.approx(c.crossover_hz, rel=1e-5)
     assert 20 * np.log10(gm) == pytest.approx(c.gain_margin_db, abs=1e-4)
-    assert loop_margins(hdd.nominal_plant(), hdd.timing(inputs=1), c.c2).stable
-    np.testing.assert_allclose(c.c2.D, -c.controller.D)
+    # one sign: .feedback is what the library's consumers take, -C of the error form
+    assert loop_margins(hdd.nominal_plant(), hdd.timing(inputs=1), c.feedback).stable
+    assert not loop_margins(hdd.nominal_plant(), hdd.timing(inputs=1), c.error_controller).stable
+    np.testing.assert_allclose(c.feedback.D, -c.error_controller.D)
+    np.testing.assert_allclose(c.feedback.C, -c.error_controller.C)
+    assert c.to_control() is c.feedback
 
 
 def test_pi_lead_impossible_requests():
@@ -144,7 +148,7 @@ def test_pi_lead_impossible_requests():
 
 
 # ------------------------------------------------------------------- single-rate DOB
-MODEL_A = disturbance.step() + disturbance.sinusoid(120.0)
+MODEL_A = signals.step_model() + signals.sinusoid_model(120.0)
 
 
 def test_dob_internal_model_zero_error_at_samples_not_between():
@@ -154,7 +158,7 @@ def test_dob_internal_model_zero_error_at_samples_not_between():
         hdd.nominal_plant(),
         timing,
         frames=3000,
-        feedback=dob.controller,
+        feedback=dob.feedback,
         fine=20,
         disturbances=Disturbances(output=sinusoid(1.0, 120.0, 0.3)),
     )
@@ -162,15 +166,15 @@ def test_dob_internal_model_zero_error_at_samples_not_between():
     assert np.max(np.abs(sim.pe[-300:])) < 1e-9 * peak  # at the samples
     between = np.max(np.abs(sim.pe_fine[-300 * 20 :]))
     assert between > 1e-6  # 1.2e-5 trk measured for 1 trk runout
-    prof = sinusoidal_steady_state(hdd.nominal_plant(), timing, dob.controller, freq_hz=120.0)
+    prof = sinusoidal_steady_state(hdd.nominal_plant(), timing, dob.feedback, freq_hz=120.0)
     assert prof.sampled_amplitude < 1e-9
     assert prof.amplitude.max() == pytest.approx(between, rel=0.05)
 
 
 def test_dob_defaults_cross_near_500_hz_and_follow_the_pole_specification():
-    for model in (MODEL_A, disturbance.step()):
+    for model in (MODEL_A, signals.step_model()):
         dob = design_single_rate_dob(hdd.nominal_plant(), T, model)
-        m = loop_margins(hdd.actual_plant(), hdd.timing(inputs=1), dob.controller)
+        m = loop_margins(hdd.actual_plant(), hdd.timing(inputs=1), dob.feedback)
         assert m.stable and 400 < m.crossover_hz < 600 and m.phase_margin_deg > 30
     L = dob.lifted
     eig = np.linalg.eigvals(L.frame_A - np.outer(L.frame_B[:, 0], dob.K[0]))
@@ -186,7 +190,7 @@ def test_dob_defaults_cross_near_500_hz_and_follow_the_pole_specification():
 def test_dob_bad_input():
     with pytest.raises(ValueError, match=r"observer needs n - 1 = 5 poles"):
         design_single_rate_dob(hdd.nominal_plant(), T, MODEL_A, observer=[0.1, 0.2])
-    with pytest.raises(TypeError, match=r"disturbance must be a multirate DisturbanceModel"):
+    with pytest.raises(TypeError, match=r"disturbance must be a multirate.signals.LTIGenerator"):
         design_single_rate_dob(hdd.nominal_plant(), T, None)
     with pytest.raises(ValueError, match=r"period must be > 0 s"):
         design_single_rate_dob(hdd.nominal_plant(), 0.0, MODEL_A)
@@ -194,15 +198,16 @@ def test_dob_bad_input():
 
 # ------------------------------------------------------------ conventional settling
 def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
+    from multirate.metrics import seek_time
+
     from multirate import design_settling_control
-    from multirate.analysis import seek_time
-    from multirate.loop import closed_loop_matrix, frame_feedback
+    from multirate.models.closed_loop import FrameLoop, frame_feedback
 
     fb = design_pi_lead(hdd.nominal_plant(), T, crossover_hz=400.0, phase_margin_deg=35.0)
-    sc = design_settling_control(hdd.nominal_plant(), T, fb.c2)
+    sc = design_settling_control(hdd.nominal_plant(), T, fb.feedback)
     L = lift(hdd.nominal_plant(), FrameTiming.uniform(T, inputs=1))
-    K, S = frame_feedback(fb.c2, T, 1)
-    A_cl = closed_loop_matrix(L.frame_A, L.frame_B, L.frame_C[0], K, S)
+    K, S = frame_feedback(fb.feedback, T, 1)
+    A_cl = FrameLoop(L.frame_A, L.frame_B, L.frame_C[0], K, S).matrix()
     lam = np.linalg.eigvals(A_cl)
     slowest = np.sort(np.abs(lam))[::-1][:2]
     np.testing.assert_allclose(np.sort(np.abs(sc.cancelled_poles))[::-1], slowest, rtol=1e-9)
@@ -213,7 +218,7 @@ def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
         FrameTiming.uniform(T, inputs=1),
         feedforward=ff,
         feedback=sc.feedback,
-        feedback_state0=ff.state0,
+        initial_feedback_state=ff.initial_feedback_state,
         fine=None,
     )
     err = 1.0 - sim.pe
@@ -229,18 +234,19 @@ def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
         feedforward=ff,
         feedback=sc.feedback,
         fine=None,
+        initial_feedback_state=np.zeros(sc.feedback.nstates),  # override the IVC
     )
     st_zero = seek_time(no_ivc, 1.0, tolerance=hdd.SEEK_TOLERANCE, period=T).sampled_periods
     assert st_ivc < st_zero  # 6 vs 14 T_s measured
     with pytest.raises(ValueError, match=r"cancel must be at most the controller order 2; got 3"):
-        design_settling_control(hdd.nominal_plant(), T, fb.c2, cancel=3)
+        design_settling_control(hdd.nominal_plant(), T, fb.feedback, cancel=3)
     with pytest.raises(ValueError, match=r"feedback has no states"):
         design_settling_control(hdd.nominal_plant(), T, -0.01)
-    with pytest.raises(ValueError, match=r"feedback_state0 must be finite with shape \(2,\)"):
+    with pytest.raises(ValueError, match=r"initial_feedback_state must be finite with shape \(2,\)"):
         simulate(
             hdd.nominal_plant(),
             FrameTiming.uniform(T, inputs=1),
             feedforward=ff,
             feedback=sc.feedback,
-            feedback_state0=[1.0, 2.0, 3.0],
+            initial_feedback_state=[1.0, 2.0, 3.0],
         )

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
-from multirate.discretize import held_input_gains, response_from_rest
+from multirate.models.discretize import held_input_gains, response_from_rest
 from reference import integrate, random_plant_matrices
 
 
@@ -97,7 +97,7 @@ def test_exponentials_leave_the_blas_thread_counts_as_they_were():
 
     from threadpoolctl import threadpool_info
 
-    from multirate.discretize import zoh_blocks
+    from multirate.models.discretize import zoh_blocks
 
     before = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
     A, B = [[0.0, 1.0], [-2.0, -0.3]], [[0.0], [1.0]]

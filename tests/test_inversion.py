@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from multirate.metrics import seek_time
 
 from multirate import (
     Plant,
@@ -13,8 +14,7 @@ from multirate import (
     seek_trajectory,
     simulate,
 )
-from multirate.analysis import seek_time
-from multirate.inversion import relative_degree, stable_inverse
+from multirate.designs.inversion import relative_degree, stable_inverse
 
 T = hdd.SAMPLING_PERIOD
 
@@ -82,7 +82,7 @@ def test_ptc_on_the_resonant_plant_tracks_exactly(kappa, N, M):
     traj = seek_trajectory(1.0, 2800.0)
     ff = ptc.feedforward(traj, 20)
     te = ff.t_eval.reshape(-1)
-    r = open_loop_response(ptc.lifted, ff.u0, x0=ff.initial_state, t0=ff.t[0], t_eval=te)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
     want = desired_state(plant, traj, te)
     scale = np.max(np.abs(want), axis=0)
     assert np.all(np.abs(r.x_fine - want) <= 1e-8 * scale)

@@ -11,45 +11,46 @@ from multirate import (
     Plant,
     SingularDesignError,
     design_pdr,
-    disturbance,
     hdd,
+    signals,
     simulate,
 )
 from multirate.analysis import loop_margins, loop_response, sinusoidal_steady_state
-from multirate.disturbance import DisturbanceModel, augment
-from multirate.observer import gopinath_observer
-from multirate.pdr import min_norm_place
-from multirate.signals import sinusoid, step
+from multirate.designs.observer import gopinath_observer
+from multirate.designs.pdr import min_norm_place
+from multirate.signals import LTIGenerator, augment, sinusoid
+from multirate.signals import constant as step
 from multirate.simulation import Disturbances
 
 T = hdd.SAMPLING_PERIOD
-MODEL_A = disturbance.step() + disturbance.sinusoid(120.0)
-MODEL_B = disturbance.step()
+MODEL_A = signals.step_model() + signals.sinusoid_model(120.0)
+MODEL_B = signals.step_model()
 
 
 def test_disturbance_models_generate_the_signals():
-    m = disturbance.sinusoid(50.0) + disturbance.step()
+    m = signals.sinusoid_model(50.0) + signals.step_model()
     t = np.linspace(0, 0.05, 11)
     x0 = np.array([0.3, -0.7, 2.0])
-    d = np.array([m.c_cd @ scipy.linalg.expm(m.A_cd * ti) @ x0 for ti in t])
+    d = np.array([m.c @ scipy.linalg.expm(m.A * ti) @ x0 for ti in t])
+    np.testing.assert_allclose(m.with_initial_state(x0)(t), d, rtol=1e-12, atol=1e-12)
     w = 2 * np.pi * 50
     np.testing.assert_allclose(d, 0.3 * np.cos(w * t) - 0.7 * np.sin(w * t) + 2.0, atol=1e-12)
-    h = disturbance.harmonics(120.0, [1, 2, 3])
-    ev = np.sort(np.abs(np.linalg.eigvals(h.A_cd).imag))
+    h = signals.harmonics_model(120.0, [1, 2, 3])
+    ev = np.sort(np.abs(np.linalg.eigvals(h.A).imag))
     np.testing.assert_allclose(ev, 2 * np.pi * 120 * np.array([1, 1, 2, 2, 3, 3]), rtol=1e-12)
     assert MODEL_A.order == 3 and MODEL_A.label == "step + 120 Hz"
-    with pytest.raises(ValueError, match=r"must be marginally stable .* positive real part"):
-        DisturbanceModel([[0.5]], [1.0])
+    with pytest.raises(ValueError, match=r"must not grow exponentially .* real part <= 0"):
+        LTIGenerator([[0.5]], [1.0])
     with pytest.raises(ValueError, match=r"orders must be distinct positive integers"):
-        disturbance.harmonics(120.0, [1, 1.5])
+        signals.harmonics_model(120.0, [1, 1.5])
 
 
 def test_augmented_plant_is_eq_22():
     p = hdd.nominal_plant()
     a = augment(p, MODEL_A)
     assert a.order == 5 and a.delay == p.delay
-    np.testing.assert_array_equal(a.A[:2, 2:], -p.B @ MODEL_A.c_cd[None, :])
-    np.testing.assert_array_equal(a.A[2:, 2:], MODEL_A.A_cd)
+    np.testing.assert_array_equal(a.A[:2, 2:], -p.B @ MODEL_A.c[None, :])
+    np.testing.assert_array_equal(a.A[2:, 2:], MODEL_A.A)
     np.testing.assert_array_equal(a.B[2:], 0.0)
     np.testing.assert_array_equal(a.C[0, 2:], 0.0)
 
@@ -135,15 +136,15 @@ def test_state_is_zero_at_every_evaluation_instant_in_steady_state(model, N, del
         plant,
         timing,
         frames=2500,
-        feedback=pdr.controller,
-        fine=offsets,
+        feedback=pdr.feedback,
+        offsets=offsets,
         disturbances=Disturbances(input=d),
     )
     x = sim.x_fine  # plant state [position, velocity] at every evaluation instant
     peak = np.max(np.abs(x), axis=0)
     late = np.max(np.abs(x[-300:]), axis=0)
     assert np.all(late <= 1e-9 * peak), late / peak
-    assert loop_margins(plant, timing, pdr.controller).stable
+    assert loop_margins(plant, timing, pdr.feedback).stable
     if model is MODEL_A:
         # between the evaluation instants a sinusoidal disturbance leaves an error
         # (1.4e-5 of the transient peak with N = 2, 1.7e-6 with N = 4, measured)
@@ -151,7 +152,7 @@ def test_state_is_zero_at_every_evaluation_instant_in_steady_state(model, N, del
             plant,
             timing,
             frames=2500,
-            feedback=pdr.controller,
+            feedback=pdr.feedback,
             fine=20,
             disturbances=Disturbances(input=d),
         )
@@ -163,7 +164,7 @@ def test_sensitivity_has_the_internal_model(N):
     # without delay the samples are evaluation instants: |S| vanishes at DC and 120 Hz
     pdr = _design(MODEL_A, N, 0.0)
     r = loop_response(
-        hdd.nominal_plant(delay=0.0), hdd.timing(inputs=N), pdr.controller, [0.0, 120.0]
+        hdd.nominal_plant(delay=0.0), hdd.timing(inputs=N), pdr.feedback, [0.0, 120.0]
     )
     assert np.all(np.abs(r.sensitivity) < 1e-6), np.abs(r.sensitivity)
     # with the HDD's delay the zeros sit at the evaluation instants t_i + tau + nu_k T,
@@ -172,13 +173,13 @@ def test_sensitivity_has_the_internal_model(N):
     timing = hdd.timing(inputs=N)
     plant = hdd.nominal_plant()
     offsets = (hdd.TOTAL_DELAY + timing.nu * T) % T
-    prof = sinusoidal_steady_state(plant, timing, pdr_d.controller, freq_hz=120.0, offsets=offsets)
+    prof = sinusoidal_steady_state(plant, timing, pdr_d.feedback, freq_hz=120.0, offsets=offsets)
     assert np.all(prof.amplitude < 1e-9)
-    r_d = loop_response(plant, timing, pdr_d.controller, [0.0, 120.0])
+    r_d = loop_response(plant, timing, pdr_d.feedback, [0.0, 120.0])
     assert abs(r_d.sensitivity[0]) < 1e-9
     assert 1e-9 < abs(r_d.sensitivity[1]) < 1e-5  # 2.1e-6 (N = 2), 1.1e-7 (N = 4)
     # model (B) has only the DC zero
-    rb = loop_response(plant, timing, _design(MODEL_B, N, hdd.TOTAL_DELAY).controller, [0.0, 120.0])
+    rb = loop_response(plant, timing, _design(MODEL_B, N, hdd.TOTAL_DELAY).feedback, [0.0, 120.0])
     assert abs(rb.sensitivity[0]) < 1e-9 and abs(rb.sensitivity[1]) > 0.1
 
 
@@ -190,7 +191,7 @@ def test_inter_sample_error_is_smaller_with_N_4():
         prof = sinusoidal_steady_state(
             hdd.actual_plant(),
             hdd.timing(inputs=N),
-            pdr.controller,
+            pdr.feedback,
             freq_hz=120.0,
             amplitude=1.0,
             fine=20,
@@ -205,7 +206,7 @@ def test_default_loop_for_the_hdd_crosses_near_500_hz():
             m = loop_margins(
                 hdd.actual_plant(),
                 hdd.timing(inputs=N),
-                _design(model, N, hdd.TOTAL_DELAY).controller,
+                _design(model, N, hdd.TOTAL_DELAY).feedback,
             )
             assert m.stable and 400 < m.crossover_hz < 600 and m.phase_margin_deg > 30, m
 
@@ -214,7 +215,7 @@ def test_place_frame_poles_rule_and_min_norm():
     poles = [0.6, 0.7]
     pdr = _design(MODEL_B, 4, hdd.TOTAL_DELAY, regulator=PlaceFramePoles(poles))
     np.testing.assert_allclose(np.sort(pdr.regulator_poles.real), poles, atol=1e-8)
-    assert loop_margins(hdd.nominal_plant(), hdd.timing(inputs=4), pdr.controller).stable
+    assert loop_margins(hdd.nominal_plant(), hdd.timing(inputs=4), pdr.feedback).stable
     rng = np.random.default_rng(0)
     A = rng.standard_normal((3, 3))
     B = rng.standard_normal((3, 4))
@@ -224,7 +225,7 @@ def test_place_frame_poles_rule_and_min_norm():
         np.sort_complex(np.linalg.eigvals(A + B @ F)), np.sort_complex(p), atol=1e-8
     )
     # no other placing gain nearby is smaller: perturb along random directions, re-project
-    from multirate.observer import place
+    from multirate.designs.observer import place
 
     single = -np.outer(np.ones(4) / 4, place(A, B @ np.ones(4) / 4, np.array(p)))
     assert np.linalg.norm(F) <= np.linalg.norm(single) + 1e-12
@@ -238,7 +239,7 @@ def test_bad_input():
     ):
         design_pdr(plant, FrameTiming.uniform(T, inputs=3), MODEL_A)
     with pytest.raises(ValueError, match=r"\(A, C\) is not observable"):
-        design_pdr(plant, hdd.timing(inputs=2), disturbance.step() + disturbance.step())
+        design_pdr(plant, hdd.timing(inputs=2), signals.step_model() + signals.step_model())
     with pytest.raises(ValueError, match=r"observer needs n - 1 = 4 poles"):
         design_pdr(plant, hdd.timing(inputs=2), MODEL_A, observer=[0.5, 0.5])
     with pytest.raises(ValueError, match=r"observer poles must lie inside the unit circle"):
@@ -253,12 +254,12 @@ def test_bad_input():
         ValueError, match=r"frame-rate regulator poles must lie inside the unit circle"
     ):
         PlaceFramePoles([1.0, 0.5])
-    with pytest.raises(TypeError, match=r"disturbance must be a multirate DisturbanceModel"):
+    with pytest.raises(TypeError, match=r"disturbance must be a multirate.signals.LTIGenerator"):
         design_pdr(plant, hdd.timing(inputs=2), "step")
     with pytest.raises(SingularDesignError, match=r"B_tilde_p is singular"):
         design_pdr(plant, FrameTiming(T, [0, 0.5, 0.6, 0.8, 1.0], [0.3, 1.0]), MODEL_B)
-    with pytest.raises(ValueError, match=r"must be marginally stable"):
-        design_pdr(plant, hdd.timing(inputs=2), DisturbanceModel([[10.0]], [1.0]))
+    with pytest.raises(ValueError, match=r"must not grow exponentially"):
+        design_pdr(plant, hdd.timing(inputs=2), LTIGenerator([[10.0]], [1.0]))
 
 
 def test_controller_interoperates_with_python_control():
@@ -266,6 +267,6 @@ def test_controller_interoperates_with_python_control():
     sys = pdr.to_control()
     assert sys.dt == T and sys.ninputs == 1 and sys.noutputs == 4
     # the plant's inputs in flight are part of the controller's memory with a delay
-    assert pdr.controller.order == 4 + len(pdr.lifted.past_inputs)
-    assert _design(MODEL_A, 4, 0.0).controller.order == 4  # eq. (34): n + q - 1 states
+    assert pdr.feedback.nstates == 4 + len(pdr.lifted.past_inputs)
+    assert _design(MODEL_A, 4, 0.0).feedback.nstates == 4  # eq. (34): n + q - 1 states
     _ = Plant  # exported

@@ -1,10 +1,10 @@
 """Perfect tracking control: exact tracking at the evaluation instants and eq. 16-18."""
 
+import control
 import numpy as np
 import pytest
 
 from multirate import (
-    DiscreteSystem,
     FrameTiming,
     Plant,
     SingularDesignError,
@@ -15,6 +15,7 @@ from multirate import (
     sampled_trajectory,
     seek_trajectory,
 )
+from multirate.models.systems import frequency_response_hz
 from reference import (
     SineTrajectory,
     integrate,
@@ -47,7 +48,7 @@ def test_nominal_state_equals_desired_state_at_every_evaluation_instant(n, M, un
     assert ff.preview == (int(np.ceil(delay)) if delay else 0)
     assert ff.t[0] == -ff.preview and ff.u0.shape == (12 + ff.preview, n * M)
     te = ff.t_eval.reshape(-1)
-    r = open_loop_response(ptc.lifted, ff.u0, x0=ff.initial_state, t0=ff.t[0], t_eval=te)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
     want = desired_state(plant, traj, te)
     scale = np.max(np.abs(want), axis=0)
     assert np.all(np.abs(r.x_fine - want) <= 1e-9 * scale), np.max(np.abs(r.x_fine - want) / scale)
@@ -78,7 +79,7 @@ def test_hdd_tracking_against_solve_ivp_and_inter_sample_error():
         want = desired_state(plant, traj, [te])[0]
         assert np.all(np.abs(x - want) <= 1e-9 * np.array([1.0, 3808.0])), x - want
     # between the evaluation instants the error is small but not zero (reported in the docs)
-    r = open_loop_response(ptc.lifted, ff.u0, x0=ff.initial_state, t0=ff.t[0], fine=50)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], fine=50)
     err = np.max(np.abs(r.y_fine - traj(r.t_fine)))
     assert 1e-4 < err < 3e-3  # 1.4e-3 trk measured for condition A with N = 4
 
@@ -94,7 +95,7 @@ def test_command_response_is_one_at_all_frequencies(delay):
         ff = ptc.feedforward(traj, 40)
         # instants t_i + tau: the frame instants of the plant-side grid (nu_M = 1)
         te = ff.t + delay
-        r = open_loop_response(ptc.lifted, ff.u0, x0=ff.initial_state, t0=ff.t[0], t_eval=te)
+        r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
         np.testing.assert_allclose(r.y_fine, traj(te), rtol=0, atol=1e-9)
         if delay == 0.0:
             np.testing.assert_allclose(ff.y0, traj(ff.t), rtol=0, atol=1e-9)
@@ -111,7 +112,7 @@ def test_lifted_command_transfer_is_identity(delay):
     for w in [0.01, 0.7, 2.0, np.pi - 1e-3]:
         z = np.exp(1j * w)
         G = L.A_tilde @ np.linalg.solve(z * np.eye(2) - L.A, L.B) + L.B_tilde
-        Mz = Mf.frequency_response([w / (2 * np.pi * Mf.dt)])[0]
+        Mz = frequency_response_hz(Mf, [w / (2 * np.pi * Mf.dt)])[0]
         np.testing.assert_allclose(G @ Mz @ ptc.K, np.eye(4), atol=1e-10)
 
 
@@ -134,18 +135,18 @@ def test_coprime_factors(delay):
     ptc = design_ptc(plant, FrameTiming.uniform(1.0, inputs=4, states=2))
     L = ptc.lifted
     Mf, Nf = ptc.coprime_factors()
-    P = DiscreteSystem.from_control(L.to_control())
+    P = L.to_control()
     f = np.array([0.01, 0.1, 0.3, 0.49])
-    PM = np.einsum("fij,fjk->fik", P.frequency_response(f), Mf.frequency_response(f))
-    np.testing.assert_allclose(Nf.frequency_response(f), PM, rtol=1e-9, atol=1e-12)
+    PM = np.einsum("fij,fjk->fik", frequency_response_hz(P, f), frequency_response_hz(Mf, f))
+    np.testing.assert_allclose(frequency_response_hz(Nf, f), PM, rtol=1e-9, atol=1e-12)
     assert np.all(np.abs(Nf.poles()) < 1e-12) and np.all(np.abs(Mf.poles()) < 1e-12)  # FIR
     if delay == 0.0:  # the paper's N = z^-1 C B, M = I + z^-1 F B
         z = np.exp(1j * 2 * np.pi * f)
         np.testing.assert_allclose(
-            Nf.frequency_response(f)[:, 0, :], (L.C @ L.B)[None, 0, :] / z[:, None], atol=1e-12
+            frequency_response_hz(Nf, f)[:, 0, :], (L.C @ L.B)[None, 0, :] / z[:, None], atol=1e-12
         )
         np.testing.assert_allclose(
-            Mf.frequency_response(f), np.eye(4) + (ptc.F @ L.B)[None] / z[:, None, None], atol=1e-12
+            frequency_response_hz(Mf, f), np.eye(4) + (ptc.F @ L.B)[None] / z[:, None, None], atol=1e-12
         )
 
 
@@ -153,8 +154,8 @@ def _closed_loop(true_lifted, c1, c2, r):
     """Frame-rate loop u = C1 r + C2 y with the SISO C2 held over the frame."""
     N = true_lifted.N
     z = np.zeros(true_lifted.n_z)
-    q1 = np.zeros(c1.order)
-    q2 = np.zeros(c2.order)
+    q1 = np.zeros(c1.nstates)
+    q2 = np.zeros(c2.nstates)
     us, ys = [], []
     for ri in r:
         y = float(true_lifted.frame_C[0] @ z)
@@ -178,9 +179,9 @@ def test_c1_sign_convention_and_closed_loop(delay):
     traj = seek_trajectory(1.0, 0.2)
     ff = ptc.feedforward(traj, 30)
     # C2 = -(0.4 + 0.15 / (1 - z^-1)): a PI controller in the paper's sign
-    c2 = DiscreteSystem([[1.0]], [[1.0]], [[-0.15]], [[-0.55]], dt=1.0)
+    c2 = control.ss([[1.0]], [[1.0]], [[-0.15]], [[-0.55]], 1.0)
     c1 = ptc.c1(c2)
-    assert (c1.n_inputs, c1.n_outputs) == (4, 4)  # n M references in, N inputs out
+    assert (c1.ninputs, c1.noutputs) == (4, 4)  # n M references in, N inputs out
     u, y = _closed_loop(ptc.lifted, c1, c2, ff.r)
     np.testing.assert_allclose(u, ff.u0, rtol=0, atol=1e-9 * np.max(np.abs(ff.u0)))
     np.testing.assert_allclose(y, ff.y0, rtol=0, atol=1e-9)
@@ -189,7 +190,7 @@ def test_c1_sign_convention_and_closed_loop(delay):
 
     wrong = lift(Plant.from_tf([2.8], [1.0, 3.0, 2.0], delay=delay), timing)
     _, y_fb = _closed_loop(wrong, c1, c2, ff.r)
-    zero = DiscreteSystem([[0.0]], [[0.0]], [[0.0]], [[0.0]], dt=1.0)
+    zero = control.ss([[0.0]], [[0.0]], [[0.0]], [[0.0]], 1.0)
     _, y_ff = _closed_loop(wrong, ptc.c1(zero), zero, ff.r)
     assert np.max(np.abs(y_fb - ff.y0)[-10:]) < 0.2 * np.max(np.abs(y_ff - ff.y0)[-10:])
 
@@ -239,11 +240,11 @@ def test_bad_input():
         ValueError,
         match=r"feedback must have sampling period dt = 1 s \(the frame period\); got dt = 0.5 s",
     ):
-        ptc2.c1(DiscreteSystem([[0.0]], [[1.0]], [[1.0]], [[0.0]], dt=0.5))
+        ptc2.c1(control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], 0.5))
     with pytest.raises(
         ValueError,
         match=r"feedback must have 1 input \(y\) and 1 or N = 2 outputs; got 1 inputs and 3 outputs",
     ):
         ptc2.c1(np.ones((3, 1)))
-    with pytest.raises(TypeError, match=r"feedback must be a multirate DiscreteSystem"):
+    with pytest.raises(TypeError, match=r"feedback must be a discrete control.StateSpace"):
         ptc2.c1("pid")

@@ -4,11 +4,11 @@ import json
 
 import numpy as np
 import pytest
+from multirate.report import OUTPUT_FILES
+from multirate.reproduce import ReproduceConfig, reproduce, seek_table
 
 from multirate import hdd
 from multirate.cli import main
-from multirate.report import OUTPUT_FILES
-from multirate.reproduce import ReproduceConfig, reproduce, seek_table
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ def test_fine_grid_matches_solve_ivp(tau):
     L = lift(Plant(A, B, C, delay=tau), timing)
     U = rng.standard_normal((4, 3))
     x0 = rng.standard_normal(3)
-    r = open_loop_response(L, U, x0=x0, t0=-0.5, fine=3)
+    r = open_loop_response(L, U, initial_state=x0, t0=-0.5, fine=3)
     segs = _plant_segments(timing, tau, U, t0=-0.5)
     for k in range(0, r.t_fine.size, 5):
         want = integrate(A, B, x0, segs, -0.5, r.t_fine[k])
@@ -78,15 +78,15 @@ def test_batch_equals_individual_runs_and_t_eval_matches_grid():
     L = lift(Plant(A, B, C, delay=0.3), FrameTiming.uniform(1.0, inputs=2))
     U = rng.standard_normal((3, 5, 2))
     x0 = rng.standard_normal((3, 2))
-    batch = open_loop_response(L, U, x0=x0, fine=4)
+    batch = open_loop_response(L, U, initial_state=x0, fine=4)
     assert batch.x_fine.shape == (3, 5 * 2 * 4, 2) and batch.y.shape == (3, 5)
     for b in range(3):
-        one = open_loop_response(L, U[b], x0=x0[b], fine=4)
+        one = open_loop_response(L, U[b], initial_state=x0[b], fine=4)
         np.testing.assert_allclose(batch.x_fine[b], one.x_fine, rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(batch.y[b], one.y, rtol=1e-13, atol=1e-15)
-    te = open_loop_response(L, U[0], x0=x0[0], t_eval=batch.t_fine[::3])
+    te = open_loop_response(L, U[0], initial_state=x0[0], t_eval=batch.t_fine[::3])
     np.testing.assert_allclose(te.x_fine, batch.x_fine[0, ::3], rtol=1e-12, atol=1e-14)
-    end = open_loop_response(L, U[0], x0=x0[0], t_eval=[5.0])
+    end = open_loop_response(L, U[0], initial_state=x0[0], t_eval=[5.0])
     np.testing.assert_allclose(end.x_fine[0], batch.final_state[0, :2], rtol=1e-12, atol=1e-14)
 
 
@@ -97,7 +97,7 @@ def test_continuing_from_final_state_equals_one_long_run():
     U = rng.standard_normal((8, 3))
     whole = open_loop_response(L, U, fine=1)
     first = open_loop_response(L, U[:5], fine=1)
-    second = open_loop_response(L, U[5:], x0=first.final_state, t0=5.0, fine=1)
+    second = open_loop_response(L, U[5:], initial_state=first.final_state, t0=5.0, fine=1)
     np.testing.assert_allclose(second.x, whole.x[5:], rtol=1e-12, atol=1e-13)
 
 
@@ -109,8 +109,8 @@ def test_bad_inputs():
         open_loop_response(L, np.zeros((4, 3)))
     with pytest.raises(ValueError, match=r"u must contain only finite numbers; got NaN"):
         open_loop_response(L, np.full((2, 2), np.nan))
-    with pytest.raises(ValueError, match=r"x0 must have length n = 2"):
-        open_loop_response(L, np.zeros((2, 2)), x0=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"initial_state must have length n = 2"):
+        open_loop_response(L, np.zeros((2, 2)), initial_state=[1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match=r"fine must be an integer >= 1; got 0"):
         open_loop_response(L, np.zeros((2, 2)), fine=0)
     with pytest.raises(
@@ -129,9 +129,9 @@ def test_bad_inputs():
     ids=["one-long-chunked", "few-long-chunked", "many-stepped", "per-run-matrices"],
 )
 def test_recurse_driven_equals_plain_loop(runs, frames, per_run):
-    from multirate.response import _chunked_is_faster, recurse_driven
+    from multirate._recursion import chunked_is_faster, recurse_driven
 
-    assert _chunked_is_faster(runs, frames) == (runs < 5 and not per_run)  # both paths run
+    assert chunked_is_faster(runs, frames) == (runs < 5 and not per_run)  # both paths run
 
     rng = np.random.default_rng(runs * 1000 + frames)
     q, p = 4, 3

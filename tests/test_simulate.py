@@ -2,13 +2,13 @@
 
 from itertools import pairwise
 
+import control
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from multirate import (
     Actuator,
-    DiscreteSystem,
     Disturbances,
     Feedforward,
     FrameTiming,
@@ -18,7 +18,8 @@ from multirate import (
     seek_trajectory,
     simulate,
 )
-from multirate.signals import harmonics, sinusoid, step
+from multirate.signals import constant as step
+from multirate.signals import harmonics, sinusoid
 
 
 def _reference_loop(plant, timing, ctrl, u0, y0, d_u, d_y, noise, t0, fine_t):
@@ -28,9 +29,9 @@ def _reference_loop(plant, timing, ctrl, u0, y0, d_u, d_y, noise, t0, fine_t):
     F = u0.shape[0]
     segs = []  # (start, end, value) of the delayed input, filled as the loop runs
     x = np.zeros(plant.order)
-    q = np.zeros(ctrl.order)
+    q = np.zeros(ctrl.nstates)
     ys, us = [], []
-    S = np.ones(N) if ctrl.n_outputs == 1 else None
+    S = np.ones(N) if ctrl.noutputs == 1 else None
     fine_x = {}
 
     def rhs(t, xx):
@@ -70,11 +71,10 @@ def test_closed_loop_matches_solve_ivp_loop(multirate_ctrl):
     rng = np.random.default_rng(0)
     F = 12
     if multirate_ctrl:  # one input, three outputs
-        ctrl = DiscreteSystem(
-            [[0.5]], [[1.0]], [[-0.1], [-0.05], [0.02]], [[-0.2], [-0.1], [-0.05]], dt=1.0
+        ctrl = control.ss([[0.5]], [[1.0]], [[-0.1], [-0.05], [0.02]], [[-0.2], [-0.1], [-0.05]], 1.0
         )
     else:
-        ctrl = DiscreteSystem([[1.0]], [[1.0]], [[-0.02]], [[-0.15]], dt=1.0)  # PI, paper sign
+        ctrl = control.ss([[1.0]], [[1.0]], [[-0.02]], [[-0.15]], 1.0)  # PI, paper sign
     u0 = rng.standard_normal((F, 3)) * 0.1
     y0 = rng.standard_normal(F) * 0.1
     d_u = sinusoid(0.05, 0.11, 0.4) + step(0.02)
@@ -104,7 +104,7 @@ def test_nominal_ptc_has_zero_error_at_the_evaluation_instants():
     ptc = design_ptc(plant, timing)
     traj = seek_trajectory(1.0, 2800.0)
     ff = ptc.feedforward(traj, 12)
-    ctrl = DiscreteSystem([[1.0]], [[1.0]], [[-0.01]], [[-0.05]], dt=timing.period)
+    ctrl = control.ss([[1.0]], [[1.0]], [[-0.01]], [[-0.05]], timing.period)
     sim = simulate(plant, timing, feedforward=ff, feedback=ctrl, reference=traj, fine=5)
     # nu = (0.5, 1): every 10th fine point (2 input intervals x 5 points) is an evaluation instant
     assert np.max(np.abs(sim.e_fine[::10])) < 1e-12
@@ -125,7 +125,7 @@ def test_hand_computed_state_feedback_loop():
     g = b * (1 - np.exp(-a * T)) / a
     lam = np.exp(-a * T) - k * g
     sim = simulate(
-        plant, FrameTiming.uniform(T, inputs=1), frames=20, feedback=-k, x0=[1.5], fine=4
+        plant, FrameTiming.uniform(T, inputs=1), frames=20, feedback=-k, initial_state=[1.5], fine=4
     )
     np.testing.assert_allclose(sim.y, 1.5 * lam ** np.arange(20), rtol=1e-12)
     # between samples: x(iT + s) = e^{-a s} x_i + b (1 - e^{-a s}) / a * u_i
@@ -140,7 +140,7 @@ def test_batch_runs_equal_individual_runs():
     ptc = design_ptc(hdd.nominal_plant(), timing)
     traj = seek_trajectory(1.0, 2800.0)
     ff = ptc.feedforward(traj, 20)
-    ctrl = DiscreteSystem([[0.9]], [[1.0]], [[-0.002]], [[-0.004]], dt=timing.period)
+    ctrl = control.ss([[0.9]], [[1.0]], [[-0.002]], [[-0.004]], timing.period)
     plants = [
         hdd.actual_plant(gain_error=g, resonance_hz=f)
         for g, f in [(0, 2700), (0.05, 2600), (-0.04, 2800)]
@@ -193,7 +193,7 @@ def test_every_batch_path_equals_single_runs(runs, frames):
     both, with a held input disturbance per run, equal the runs simulated one by one."""
     timing = FrameTiming(1.0, [0, 0.3, 0.55, 1.0], [1.0])
     plant = Plant.modal(2.0, [0.0, 1.3], [0.0, 0.1], [1.0, -0.3], delay=0.37)
-    ctrl = DiscreteSystem([[0.5]], [[1.0]], [[-0.02]], [[-0.15]], dt=1.0)
+    ctrl = control.ss([[0.5]], [[1.0]], [[-0.02]], [[-0.15]], 1.0)
     rng = np.random.default_rng(11)
     noise = 0.01 * rng.standard_normal((runs, frames))
     du = 0.05 * rng.standard_normal((runs, frames, 3))
@@ -225,7 +225,7 @@ def test_every_batch_path_equals_single_runs(runs, frames):
 def test_nonlinear_path_equals_linear_path_when_inactive_and_limits_when_active():
     timing = FrameTiming.uniform(1.0, inputs=2)
     plant = Plant.from_tf([1.0], [1.0, 1.5, 0.5], delay=0.2)
-    ctrl = DiscreteSystem([[1.0]], [[1.0]], [[-0.05]], [[-0.3]], dt=1.0)  # PI, paper sign
+    ctrl = control.ss([[1.0]], [[1.0]], [[-0.05]], [[-0.3]], 1.0)  # PI, paper sign
     u0 = np.sin(np.arange(300)[:, None] * 0.05 + np.array([0, 0.1]))
     ff = Feedforward(np.arange(300.0), u0, np.zeros(300))
     lin = simulate(plant, timing, feedforward=ff, feedback=ctrl, fine=2)
@@ -268,7 +268,7 @@ def test_bad_input():
             plant,
             timing,
             feedforward=ff,
-            feedback=DiscreteSystem([[0.0]], [[1.0]], [[1.0]], [[0.0]], dt=0.5),
+            feedback=control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], 0.5),
         )
     with pytest.raises(
         ValueError,
@@ -276,7 +276,7 @@ def test_bad_input():
     ):
         simulate(plant, timing, feedforward=ff, feedback=np.ones((3, 1)))
     with pytest.raises(
-        ValueError, match=r"feedforward u0 must have shape \(5, N\) with N = 2 \(timing.N\)"
+        ValueError, match=r"feedforward u0 must have shape \(5, 2\) or \(runs, 5, 2\) with N = 2 \(timing.N\)"
     ):
         simulate(
             plant, timing, feedforward=Feedforward(np.arange(5.0), np.zeros((5, 4)), np.zeros(5))
@@ -317,7 +317,7 @@ def test_bad_input():
     ):
         simulate(plant, timing, frames=3, disturbances=Disturbances(output=lambda t: np.nan * t))
     with pytest.raises(
-        TypeError, match=r"output disturbance must be a multirate Signal or a callable"
+        TypeError, match=r"output disturbance must be a multirate signal \(LTIGenerator\) or a callable"
     ):
         Disturbances(output=3.0)
     with pytest.raises(ValueError, match=r"limit must be > 0; got -1.0"):

@@ -3,46 +3,75 @@
 Exact multirate discretization of delayed plants, perfect tracking control (PTC),
 perfect disturbance rejection (PDR), their single-rate baselines, an exact hybrid
 simulator and the paper's hard-disk-drive study.
+
+The package is layered; each layer uses only the ones above it in this list:
+
+* :mod:`multirate.models`: frame timing, plants with delay, exact lifting;
+* :mod:`multirate.signals`: LTI generators (disturbance models, signals) and trajectories;
+* :mod:`multirate.analysis`: loop analysis (S and T, margins, inter-sample steady state);
+* :mod:`multirate.designs`: PTC, PDR and the baselines;
+* :mod:`multirate.simulation`: open-loop responses, the closed-loop simulator, and
+  :mod:`multirate.metrics` of its results;
+* :mod:`multirate.hdd`: the paper's drive and its study; :mod:`multirate.cli` on top.
+
+The names most programs need are re-exported here.
 """
 
-from . import analysis, disturbance, hdd, signals
+import sys as _sys
+
+from . import analysis, designs, hdd, models, signals, simulation
 from ._validation import SingularDesignError
-from .discretize import held_input_gains, response_from_rest, zoh_blocks
-from .dob import SingleRateDOB, design_single_rate_dob
-from .lifting import LiftedPlant, lift
-from .pdr import (
+from ._version import __version__
+from .designs import (
     DisturbanceRejectionController,
+    Feedforward,
     MatchContinuous,
+    PerfectTrackingController,
+    PILeadController,
     PlaceFramePoles,
+    PTCFeedforward,
+    SettlingController,
+    SingleRateDOB,
+    ZeroPhaseController,
+    ZPETCFeedforward,
     design_pdr,
-)
-from .pilead import PILeadController, design_pi_lead
-from .plant import Plant
-from .ptc import PerfectTrackingController, PTCFeedforward, design_ptc
-from .response import OpenLoopResponse, open_loop_response
-from .settling import SettlingController, SettlingFeedforward, design_settling_control
-from .simulation import Actuator, Disturbances, Feedforward, SimulationResult, simulate
-from .systems import DiscreteSystem
-from .timing import FrameTiming
-from .trajectory import (
-    ReferenceModelTrajectory,
-    SampledTrajectory,
-    SeekTrajectory,
-    Trajectory,
+    design_pi_lead,
+    design_ptc,
+    design_settling_control,
+    design_single_rate_dob,
+    design_zpetc,
     desired_state,
+)
+from .models import FrameTiming, LiftedPlant, Plant, PlantLike, lift
+from .signals import (
+    LTIGenerator,
+    Trajectory,
     reference_model_trajectory,
     sampled_trajectory,
     seek_trajectory,
 )
-from .zpetc import ZeroPhaseController, ZPETCFeedforward, design_zpetc
+from .simulation import (
+    Actuator,
+    Disturbances,
+    OpenLoopResponse,
+    SimulationResult,
+    UnstableLoopWarning,
+    metrics,
+    open_loop_response,
+    simulate,
+)
+
+# ``multirate.metrics`` is the metrics module of the simulation layer under a short name
+# (as ``os.path`` is ``posixpath``): ``from multirate.metrics import seek_time`` works.
+_sys.modules[__name__ + ".metrics"] = metrics
 
 __all__ = [
     "Actuator",
-    "DiscreteSystem",
     "DisturbanceRejectionController",
     "Disturbances",
     "Feedforward",
     "FrameTiming",
+    "LTIGenerator",
     "LiftedPlant",
     "MatchContinuous",
     "OpenLoopResponse",
@@ -51,15 +80,13 @@ __all__ = [
     "PerfectTrackingController",
     "PlaceFramePoles",
     "Plant",
-    "ReferenceModelTrajectory",
-    "SampledTrajectory",
-    "SeekTrajectory",
+    "PlantLike",
     "SettlingController",
-    "SettlingFeedforward",
     "SimulationResult",
     "SingleRateDOB",
     "SingularDesignError",
     "Trajectory",
+    "UnstableLoopWarning",
     "ZPETCFeedforward",
     "ZeroPhaseController",
     "analysis",
@@ -69,19 +96,17 @@ __all__ = [
     "design_settling_control",
     "design_single_rate_dob",
     "design_zpetc",
+    "designs",
     "desired_state",
-    "disturbance",
     "hdd",
-    "held_input_gains",
     "lift",
+    "metrics",
+    "models",
     "open_loop_response",
     "reference_model_trajectory",
-    "response_from_rest",
     "sampled_trajectory",
     "seek_trajectory",
     "signals",
     "simulate",
-    "zoh_blocks",
+    "simulation",
 ]
-
-__version__ = "0.1.0"

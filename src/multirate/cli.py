@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, hdd
-from .lifting import lift
+from ._version import __version__
+from .hdd import drive as hdd
+from .models.lifting import lift
 
 __all__ = ["main"]
 
@@ -64,8 +65,8 @@ def _check_out(parser: argparse.ArgumentParser, out: Path, force: bool) -> None:
 
 
 def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from .report import write_outputs
-    from .reproduce import ReproduceConfig, progress_total, reproduce
+    from .hdd.report import write_outputs
+    from .hdd.study import ReproduceConfig, progress_total, reproduce
 
     out = Path(args.out)
     _check_out(parser, out, args.force)
@@ -151,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--resonance-hz",
         type=float,
         default=None,
-        help="actual plant's first resonance in Hz (default 2700, NOTES.md)",
+        help="actual plant's first resonance in Hz (default 2700)",
     )
     rep.add_argument("--zeta", type=float, default=None, help="its damping (default 0.05)")
     rep.add_argument("--kappa", type=float, default=None, help="its residue (default -0.3)")

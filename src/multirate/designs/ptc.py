@@ -1,0 +1,357 @@
+"""Perfect tracking control (paper section 2.2, eqs. 12-18, Figs. 5-6)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from .._recursion import propagate
+from .._validation import as_vector, check_integer, check_scalar, readonly
+from ..models.discretize import response_from_rest
+from ..models.lifting import LiftedPlant, lift
+from ..models.plant import PlantLike
+from ..models.systems import as_discrete, fir, static_gain
+from ..models.timing import FrameTiming
+from ..signals.trajectory import Trajectory
+from .feedforward import Feedforward
+from .inversion import desired_state, relative_degree, stable_inverse
+
+if TYPE_CHECKING:
+    import control
+
+__all__ = ["PTCFeedforward", "PerfectTrackingController", "design_ptc"]
+
+StateFunction = Callable[[NDArray[np.float64]], ArrayLike]
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class PTCFeedforward(Feedforward):
+    """Offline perfect-tracking feedforward (Fig. 6): a :class:`Feedforward` with detail.
+
+    Attributes
+    ----------
+    t : ndarray, shape (F,)
+        Hardware frame instants ``t_i = i T_f`` (s); the first ``preview`` are negative.
+    u0 : ndarray, shape (F, N)
+        Plant inputs; ``u0[i, j-1]`` is issued at ``t_i + mu_{j-1} T_f``.
+    y0 : ndarray, shape (F,)
+        Nominal sampled output ``y(t_i)``: feed ``e = y0 - y`` to the feedback.
+    r : ndarray, shape (F, n M)
+        The stacked references ``x~*[i]`` (desired state at the evaluation instants).
+    t_eval : ndarray, shape (F, M)
+        Evaluation instants ``t_i + tau + nu_k T_f`` (s) where the nominal state equals
+        ``x*`` exactly.
+    preview : int
+        Number of frames before ``t = 0``.
+    initial_state : ndarray, shape (n_z,)
+        Frame-rate plant state at ``t[0]`` assumed by the design (plant at rest on the
+        trajectory, no inputs in flight).
+    """
+
+    r: NDArray[np.float64]
+    t_eval: NDArray[np.float64]
+    preview: int
+    initial_state: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class PerfectTrackingController:
+    """Perfect tracking controller ``F = -B_tilde^{-1} A_tilde``, ``K = B_tilde^{-1}`` (eq. 16).
+
+    Built by :func:`design_ptc`.
+
+    Attributes
+    ----------
+    lifted : LiftedPlant
+        The design model.
+    F : ndarray, shape (N, n)
+    K : ndarray, shape (N, n M)
+    """
+
+    lifted: LiftedPlant
+    F: NDArray[np.float64]
+    K: NDArray[np.float64]
+
+    # --------------------------------------------------------------- factors
+    def coprime_factors(self) -> tuple[control.StateSpace, control.StateSpace]:
+        """Right coprime factors ``P[z] = N M^{-1}`` (eq. 18), at dt = T_f.
+
+        Returns
+        -------
+        M : control.StateSpace
+            ``I + z^{-1} F B`` (N inputs, N outputs): from the internal signal
+            ``v = K r`` to the plant input ``u``.
+        N : control.StateSpace
+            From ``v`` to the sampled output ``y(i T_f)`` (N inputs, 1 output).
+            Without delay it is the paper's ``z^{-1} C B``. With a delay
+            ``tau = d T_f + eps`` (0 <= eps < T_f) the output is sampled ``T_f - eps``
+            after the instant ``xi`` refers to, and
+            ``N = z^{-(d+1)} C G_s + z^{-(d+2)} C (e^{A_c s} + G_s F) B`` with
+            ``s = T_f - eps`` and ``G_s`` the input gains over ``[0, s]``: still a
+            stable FIR, so ``C1`` is stable.
+
+        Notes
+        -----
+        ``A + B F = 0`` (the last block row of eq. 15, since ``nu_M = 1``), which is why
+        both factors are finite impulse responses.
+        """
+        L, F = self.lifted, self.F
+        T, tau = L.period, L.delay
+        dt = T
+        M = fir([np.eye(L.N), F @ L.B], dt)
+        d = int(np.floor(tau / T + 1e-12))
+        eps = max(tau - d * T, 0.0)
+        s = T - eps
+        Phi, G = response_from_rest(
+            L.plant.A, L.plant.B, L.timing.mu[:-1] * T, L.timing.mu[1:] * T, 0.0, [s]
+        )
+        Phi_s, G_s = Phi[0], G[0]
+        C = L.C
+        taps = [np.zeros((1, L.N))] * (d + 1) + [C @ G_s, C @ (Phi_s + G_s @ F) @ L.B]
+        return M, fir(taps, dt)
+
+    def c1(self, feedback: Any) -> control.StateSpace:
+        """Feedforward ``C1[z] = (M - C2 N) K`` (eq. 17) for a feedback ``C2[z]``.
+
+        Parameters
+        ----------
+        feedback : control.StateSpace, control.TransferFunction or gain
+            ``C2[z]`` at dt = T_f in the paper's sign convention ``u = C1 r + C2 y``
+            (eq. 12), as every design's ``.feedback`` is (e.g.
+            ``design_pi_lead(...).feedback``). A SISO ``C2`` is a single-rate
+            controller whose output is held over the whole frame (it drives all ``N``
+            inputs); an N-output ``C2`` is multirate.
+
+        Returns
+        -------
+        control.StateSpace
+            ``n M`` inputs (the stacked reference ``r``), ``N`` outputs, dt = T_f.
+        """
+        L = self.lifted
+        c2 = as_discrete(feedback, "feedback", dt=L.period)
+        if c2.ninputs != 1 or c2.noutputs not in (1, L.N):
+            raise ValueError(
+                f"feedback must have 1 input (y) and 1 or N = {L.N} outputs; got "
+                f"{c2.ninputs} inputs and {c2.noutputs} outputs"
+            )
+        if c2.noutputs == 1:
+            c2 = static_gain(np.ones((L.N, 1)), L.period) * c2
+        M, Nf = self.coprime_factors()
+        return (M - c2 * Nf) * static_gain(self.K, L.period)
+
+    def to_control(self, feedback: Any = None) -> control.StateSpace:
+        """The feedforward ``C1[z]`` (eq. 17) for ``feedback`` (default none: ``C1 = M K``).
+
+        Parameters
+        ----------
+        feedback : control.StateSpace, control.TransferFunction or gain, optional
+            ``C2[z]`` as for :meth:`c1`.
+
+        Returns
+        -------
+        control.StateSpace
+        """
+        return self.c1(0.0 if feedback is None else feedback)
+
+    # ------------------------------------------------------------ feedforward
+    def feedforward(
+        self,
+        trajectory: Trajectory | StateFunction,
+        frames: int,
+        *,
+        start: float | None = None,
+    ) -> PTCFeedforward:
+        """Offline feedforward ``u0`` and nominal output ``y0`` (Fig. 6).
+
+        Parameters
+        ----------
+        trajectory : Trajectory or callable
+            The desired output; its desired state follows from
+            :func:`multirate.desired_state` (by exact stable inversion when the plant has
+            zeros). Or a function ``x*(t)`` returning the desired state, shape
+            (len(t), n), to supply it yourself.
+        frames : int
+            Frames from ``t = 0`` on (``frames >= 1``); preview frames are added before.
+        start : float, optional
+            Time (s) from which the desired state moves; before it the plant rests at
+            ``x*(start)``. Default: ``trajectory.start`` (earlier by the pre-actuation of a
+            non-minimum-phase plant, see :mod:`multirate.designs.inversion`), or 0 for a
+            callable.
+
+        Returns
+        -------
+        PTCFeedforward
+
+        Notes
+        -----
+        The first frame is the latest ``i`` with ``i T_f + tau <= start``: the plant,
+        at rest, is then on the trajectory when that frame's inputs arrive, and
+        ``u0[i] = F x*(t_i + tau) + K x~*[i]`` makes ``x(t_i + tau + nu_k T_f) =
+        x*(t_i + tau + nu_k T_f)`` exactly for every frame (eq. 14-16). Between the
+        evaluation instants the state is not constrained; the inter-sample error is
+        small for smooth trajectories but not zero.
+        """
+        L = self.lifted
+        frames = check_integer("frames", frames, minimum=1)
+        if isinstance(trajectory, Trajectory):
+            if relative_degree(L.plant) < L.n:  # zeros: exact stable inversion
+                inverse = stable_inverse(L.plant, trajectory)
+                t_start = inverse.start if start is None else check_scalar("start", start)
+
+                def x_star(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+                    return inverse(tt)
+
+            else:
+                t_start = trajectory.start if start is None else check_scalar("start", start)
+
+                def x_star(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+                    return desired_state(L.plant, trajectory, tt)
+
+        elif callable(trajectory):
+            t_start = 0.0 if start is None else check_scalar("start", start)
+
+            def x_star(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+                out = np.asarray(trajectory(tt), dtype=float)
+                if out.shape != (tt.size, L.n) or not np.all(np.isfinite(out)):
+                    raise ValueError(
+                        f"trajectory(t) must return finite values of shape (len(t), n) = "
+                        f"({tt.size}, {L.n}); got shape {out.shape}"
+                    )
+                return out
+
+        else:
+            raise TypeError(
+                "trajectory must be a multirate Trajectory or a callable x*(t); "
+                f"got {type(trajectory).__name__}"
+            )
+        T, tau, n, M = L.period, L.delay, L.n, L.M
+        first = int(np.floor((t_start - tau) / T + 1e-9))
+        idx = np.arange(first, frames)
+        t = idx * T
+        t_eval = t[:, None] + tau + L.timing.nu[None, :] * T  # (F, M)
+        xs = x_star(np.concatenate([t + tau, t_eval.reshape(-1)]))
+        xi = xs[: t.size]  # x*(t_i + tau)
+        r = xs[t.size :].reshape(t.size, M * n)
+        u0 = xi @ self.F.T + r @ self.K.T
+        # nominal sampled output: the plant coasts into x*(t_first + tau), no inputs in flight
+        z0 = np.zeros(L.n_z)
+        z0[:n] = scipy.linalg.expm(-L.plant.A * tau) @ xi[0]
+        zs, _ = propagate(L.frame_A, L.frame_B, z0, u0)
+        y0 = zs @ L.frame_C[0] + u0 @ L.frame_D[0]
+        return PTCFeedforward(
+            t=readonly(t),
+            u0=readonly(u0),
+            y0=readonly(y0),
+            r=readonly(r),
+            t_eval=readonly(t_eval),
+            preview=int(max(0, -first)),
+            initial_state=readonly(z0),
+        )
+
+    # -------------------------------------------------------- command response
+    def command_response(
+        self, freq_hz: ArrayLike, *, at: Literal["samples", "evaluation"] = "samples"
+    ) -> NDArray[np.complex128]:
+        """Frame-rate command response ``y / y*`` of the nominal loop (Fig. 9), exact.
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies (Hz), ``0 < f <= 1 / (2 T_f)``.
+        at : {"samples", "evaluation"}
+            ``"samples"``: the sampled output ``y(i T_f)`` against ``y*(i T_f)``, what
+            the drive sees. ``"evaluation"``: the output at the plant-side frame
+            instants ``i T_f + tau`` (where ``nu_M = 1`` makes the state exact) against
+            ``y*`` there; this is identically 1.
+
+        Returns
+        -------
+        ndarray, shape (len(freq_hz),)
+            Complex ratio in steady state for ``y*(t) = e^{j w t}``.
+
+        Notes
+        -----
+        With ``y* = e^{j w t}`` the desired state is ``X e^{j w t}``,
+        ``X = (j w I - A)^{-1} b / P(j w)`` (``= O^{-1} [1, j w, ..., (j w)^{n-1}]`` for
+        relative degree n), the feedforward is ``U e^{j w i T_f}``
+        with ``U = F X e^{j w tau} + K R`` and the frame-rate plant state is
+        ``Z = (e^{j w T_f} I - A_frame)^{-1} B_frame U``. Without delay, or when the
+        delay puts the samples on evaluation instants, both views agree (ratio 1).
+        With the HDD's delay the samples fall between evaluation instants, so the
+        sampled ratio departs slightly from 1 at high frequency: that is the
+        inter-sample error seen through the sampler, not a modelling error.
+        """
+        if at not in ("samples", "evaluation"):
+            raise ValueError(f"at must be 'samples' or 'evaluation'; got {at!r}")
+        L = self.lifted
+        f = as_vector("freq_hz", freq_hz)
+        T, tau, n = L.period, L.delay, L.n
+        if np.any(f <= 0) or np.any(f > 0.5 / T * (1 + 1e-12)):
+            raise ValueError(
+                f"freq_hz must be in (0, 1 / (2 T_f)] = (0, {0.5 / T:.6g}] Hz; got {f}"
+            )
+        A_c, b_c, c_c = L.plant.A, L.plant.B[:, 0], L.plant.C[0]
+        out = np.empty(f.size, dtype=complex)
+        for i, fi in enumerate(f):
+            jw = 2j * np.pi * fi
+            # the state trajectory of y* = e^{jwt}: (jw I - A)^{-1} b / P(jw)
+            X = np.linalg.solve(jw * np.eye(n) - A_c, b_c.astype(complex))
+            X = X / (c_c @ X)
+            R = np.concatenate([X * np.exp(jw * (tau + nu * T)) for nu in L.timing.nu])
+            U = self.F @ X * np.exp(jw * tau) + self.K @ R
+            Z = np.linalg.solve(np.exp(jw * T) * np.eye(L.n_z) - L.frame_A, L.frame_B @ U)
+            if at == "samples":
+                out[i] = L.frame_C[0] @ Z + L.frame_D[0] @ U
+            else:
+                out[i] = (L.C[0] @ L.E @ Z) * np.exp(-jw * tau)
+        return out
+
+    def __repr__(self) -> str:
+        L = self.lifted
+        return f"PerfectTrackingController(n={L.n}, N={L.N}, M={L.M}, delay={L.delay!r})"
+
+
+def design_ptc(plant: PlantLike, timing: FrameTiming) -> PerfectTrackingController:
+    """Design the perfect tracking controller of eq. (16).
+
+    Parameters
+    ----------
+    plant : Plant or python-control system
+        Continuous SISO design model (with its input delay).
+    timing : FrameTiming
+        Needs ``N = n M`` so that ``B_tilde`` is square and invertible.
+
+    Returns
+    -------
+    PerfectTrackingController
+
+    Raises
+    ------
+    ValueError
+        If ``N != n M`` (the message says which ``N`` or ``M`` works).
+    SingularDesignError
+        If ``B_tilde`` is singular (too few input changes before an evaluation
+        instant, or an uncontrollable plant), with its condition number.
+
+    Examples
+    --------
+    The double integrator ``k/s^2`` with ``N = 2``, ``M = 1`` has
+    ``K = [[1/(k h^2), -1/(2 k h)], [-1/(k h^2), 3/(2 k h)]]``, ``h = T_f/2``:
+
+    >>> from multirate import FrameTiming, Plant, design_ptc
+    >>> ptc = design_ptc(Plant.modal(2.0, [0], [0], [1]), FrameTiming.uniform(1.0, inputs=2))
+    >>> ptc.K
+    array([[ 2. , -0.5],
+           [-2. ,  1.5]])
+    >>> ptc.F
+    array([[-2. , -1.5],
+           [ 2. ,  0.5]])
+    """
+    L = lift(plant, timing)
+    Binv = L.B_tilde_inverse()
+    return PerfectTrackingController(lifted=L, F=readonly(-Binv @ L.A_tilde), K=readonly(Binv))

@@ -1,0 +1,178 @@
+"""Conventional settling control: mode switching with initial value compensation.
+
+A documented approximation of the third seeking baseline of the paper's Table 3
+(Yamaguchi, Numasato & Hirai, 1998). The original switches from a seeking-mode
+controller to the following-mode controller near the target and sets the following
+controller's initial state ("initial value compensation", IVC) so that the slow
+closed-loop modes are not excited by the switch. For the paper's short seeks (1 and 6
+tracks) this module switches at the start of the seek: the following-mode feedback
+regulates the whole distance, with no feedforward, and the IVC chooses the
+controller's initial state to cancel the residues of its slowest closed-loop modes.
+What is left out: the seeking-mode controller and the optimization of the switching
+instant and conditions, which the original designs for longer seeks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._validation import check_integer, check_scalar, readonly
+from ..models.closed_loop import FrameLoop, frame_feedback
+from ..models.lifting import lift
+from ..models.plant import Plant, PlantLike, as_plant
+from ..models.timing import FrameTiming
+from .feedforward import Feedforward
+
+if TYPE_CHECKING:
+    import control
+
+__all__ = ["SettlingController", "design_settling_control"]
+
+
+@dataclass(frozen=True, eq=False)
+class SettlingController:
+    """Mode-switching settling control with IVC; see :func:`design_settling_control`.
+
+    Attributes
+    ----------
+    plant : Plant
+    period : float
+    feedback : control.StateSpace
+        The following-mode controller in the paper's sign (``u = u0 + C2 (y_meas - y0)``).
+    ivc : ndarray, shape (q,)
+        Initial controller state per unit of seek distance.
+    cancelled_poles : ndarray
+        Closed-loop poles whose residues the IVC cancels.
+    """
+
+    plant: Plant
+    period: float
+    feedback: control.StateSpace
+    ivc: NDArray[np.float64]
+    cancelled_poles: NDArray[np.complex128]
+
+    def feedforward(self, amplitude: float, frames: int) -> Feedforward:
+        """The seek of ``amplitude`` over ``frames`` sampling periods from ``t = 0``.
+
+        Parameters
+        ----------
+        amplitude : float
+            Seek distance.
+        frames : int
+            Sampling periods to simulate.
+
+        Returns
+        -------
+        Feedforward
+            ``t`` the sampling instants from 0, ``u0`` zero (no feedforward input,
+            shape (frames, 1)), ``y0`` the target, and the IVC as
+            ``initial_feedback_state`` (which :func:`multirate.simulate` applies).
+        """
+        a = check_scalar("amplitude", amplitude)
+        k = check_integer("frames", frames, minimum=1)
+        return Feedforward(
+            t=readonly(np.arange(k) * self.period),
+            u0=readonly(np.zeros((k, 1))),
+            y0=readonly(np.full(k, a)),
+            initial_feedback_state=readonly(self.ivc * a),
+        )
+
+    def to_control(self) -> control.StateSpace:
+        """The following-mode feedback: the same object as ``feedback``.
+
+        Returns
+        -------
+        control.StateSpace
+        """
+        return self.feedback
+
+
+def design_settling_control(
+    plant: PlantLike, period: float, feedback: Any, *, cancel: int | None = None
+) -> SettlingController:
+    """Initial value compensation for a mode switch into ``feedback`` at the seek start.
+
+    Parameters
+    ----------
+    plant : Plant or python-control system
+        Design plant (with delay), sampled at ``period``.
+    period : float
+        Sampling period (s); the controller is single-rate.
+    feedback : control.StateSpace or control.TransferFunction
+        Following-mode controller at ``period``, paper sign (e.g.
+        ``design_pi_lead(...).feedback``).
+    cancel : int, optional
+        Real dimensions of slow modes to cancel (default: the controller order, the
+        number of free initial states).
+
+    Notes
+    -----
+    For a seek of distance ``A`` the loop starts with the plant at rest at 0 and the
+    reference at ``A``; its state relative to the final equilibrium, ``w0 - w_ss``, is
+    a sum of closed-loop modes. The initial controller state ``q0`` is solved so that
+    the components of ``w0 - w_ss`` along the left eigenvectors of the slowest modes
+    vanish (a complex pair counts as two real conditions). It scales with ``A``.
+
+    Returns
+    -------
+    SettlingController
+
+    Examples
+    --------
+    >>> from multirate import design_pi_lead, design_settling_control, hdd
+    >>> fb = design_pi_lead(hdd.nominal_plant(), hdd.SAMPLING_PERIOD, crossover_hz=400.0,
+    ...                     phase_margin_deg=35.0)
+    >>> sc = design_settling_control(hdd.nominal_plant(), hdd.SAMPLING_PERIOD, fb.feedback)
+    >>> sc.ivc.shape
+    (2,)
+    """
+    p = as_plant(plant).require_siso()
+    T = check_scalar("period", period, positive=True, unit="s")
+    timing = FrameTiming.uniform(T, inputs=1)
+    L = lift(p, timing)
+    ctrl, spread = frame_feedback(feedback, T, 1)
+    q, n_z = ctrl.nstates, L.n_z
+    if q == 0:
+        raise ValueError("feedback has no states: there is no initial value to compensate")
+    k = q if cancel is None else check_integer("cancel", cancel, minimum=1)
+    if k > q:
+        raise ValueError(f"cancel must be at most the controller order {q}; got {k}")
+    loop = FrameLoop(L.frame_A, L.frame_B, L.frame_C[0], ctrl, spread)
+    A_cl = loop.matrix()
+    # unit seek: reference 1, so the controller input is y - 1 (m_bar = -1)
+    b = -loop.measurement_gain()
+    w_ss = np.linalg.solve(np.eye(n_z + q) - A_cl, b)
+    lam, V = np.linalg.eig(A_cl)
+    left = np.linalg.inv(V)
+    order = np.argsort(-np.abs(lam))
+    rows: list[NDArray[np.float64]] = []
+    picked: list[complex] = []
+    for j in order:
+        need = 1 if abs(lam[j].imag) < 1e-12 else 2
+        if lam[j].imag < -1e-12:
+            continue  # its conjugate carries the same conditions
+        if len(rows) + need > k:
+            continue
+        lj = left[j]
+        rows.append(lj.real)
+        picked.append(complex(lam[j]))
+        if need == 2:
+            rows.append(lj.imag)
+            picked.append(complex(np.conj(lam[j])))
+        if len(rows) == k:
+            break
+    R = np.array(rows)
+    # components of (w0 - w_ss) along the slow modes: R [0 - z_ss; q0 - q_ss] = 0
+    rhs = R[:, :n_z] @ w_ss[:n_z] - R[:, n_z:] @ (-w_ss[n_z:])
+    q0 = np.linalg.lstsq(R[:, n_z:], rhs, rcond=None)[0]
+    return SettlingController(
+        plant=p,
+        period=T,
+        feedback=ctrl,
+        ivc=readonly(q0),
+        cancelled_poles=readonly(np.array(picked)),
+    )

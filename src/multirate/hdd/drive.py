@@ -1,0 +1,197 @@
+"""The 3.5-in hard disk drive of the paper's section 3 (Table 1), in tracks and volts.
+
+Units: position in tracks (track pitch ``T_p`` = 3.608 um), input in volts, time in
+seconds. The nominal design model is ``P_c(s) = K e^{-s T_d} / s^2`` (eq. 35) with
+``K = K_f K_a / (M_p T_p)`` and ``T_d = T_calc + T_equiv``.
+
+The "actual plant" used for simulation adds the first mechanical resonance, which the
+paper only places "around 2.7 kHz". Its parameters are this project's documented
+assumption (see the conventions in the documentation): ``w_r = 2 pi 2700``,
+``zeta = 0.05``, ``kappa = -0.3``; every function takes them as arguments so that their
+effect can be studied.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models.plant import Plant
+from ..models.timing import FrameTiming
+from ..signals.disturbance import sinusoid_model, step_model
+from ..signals.generator import LTIGenerator
+from ..signals.trajectory import SeekTrajectory, seek_trajectory
+
+__all__ = [
+    "AMPLIFIER_GAIN",
+    "CALC_DELAY",
+    "CONDITIONS",
+    "EQUIV_DELAY",
+    "FORCE_CONSTANT",
+    "GAIN",
+    "INPUT_MULTIPLICITY",
+    "MASS",
+    "PAPER_TABLE3",
+    "RESONANCE",
+    "RRO_AMPLITUDE",
+    "RRO_HZ",
+    "SAMPLING_PERIOD",
+    "SEEK_TOLERANCE",
+    "TOTAL_DELAY",
+    "TRACK_PITCH",
+    "PlantVariation",
+    "SeekCondition",
+    "actual_plant",
+    "disturbance_model",
+    "nominal_plant",
+    "perturbed_plants",
+    "timing",
+]
+
+AMPLIFIER_GAIN = 1.996  #: K_a, A/V
+FORCE_CONSTANT = 2.95  #: K_f, N/A
+MASS = 6.983e-3  #: M_p, kg
+TRACK_PITCH = 3.608e-6  #: T_p, m/trk
+SAMPLING_PERIOD = 138.54e-6  #: T_s, s
+CALC_DELAY = 38e-6  #: T_calc, s
+EQUIV_DELAY = 38.7e-6  #: T_equiv, s
+TOTAL_DELAY = CALC_DELAY + EQUIV_DELAY  #: T_d, s
+INPUT_MULTIPLICITY = 4  #: N
+GAIN = FORCE_CONSTANT * AMPLIFIER_GAIN / (MASS * TRACK_PITCH)  #: K, trk/(V s^2)
+
+#: The project's assumed first resonance: frequency (Hz), damping, residue.
+RESONANCE = {"resonance_hz": 2700.0, "zeta": 0.05, "kappa": -0.3}
+#: Seek-time band: remaining distance and overshoot below 0.4 um, in tracks.
+SEEK_TOLERANCE = 0.4e-6 / TRACK_PITCH
+#: Track following (section 3.3): repeatable runout at the rotation frequency.
+RRO_HZ = 120.0
+RRO_AMPLITUDE = 1.0  #: trk
+
+#: Table 3 of the paper (experiments, mean of 2000 seeks): (ms, T_s).
+PAPER_TABLE3 = {
+    "A": {"PTC": (0.4394, 3.17), "ZPETC": (0.5226, 3.77), "Conventional": (0.5738, 4.14)},
+    "B": {"PTC": (1.200, 8.66), "ZPETC": (1.325, 9.57), "Conventional": (1.933, 14.0)},
+}
+
+
+@dataclass(frozen=True)
+class SeekCondition:
+    """A seek of Table 2: distance ``A_r`` (trk) and trajectory cutoff ``f_r`` (Hz)."""
+
+    name: str
+    amplitude: float
+    cutoff_hz: float
+
+    def trajectory(self) -> SeekTrajectory:
+        """The desired trajectory of eq. (36)."""
+        return seek_trajectory(self.amplitude, self.cutoff_hz)
+
+
+#: Table 2: condition A (1 trk, 2.8 kHz) and B (6 trk, 1.7 kHz).
+CONDITIONS = {"A": SeekCondition("A", 1.0, 2800.0), "B": SeekCondition("B", 6.0, 1700.0)}
+
+
+def disturbance_model(name: str) -> LTIGenerator:
+    """Eq. (37): model ``"A"`` (step + 120 Hz) or ``"B"`` (step only).
+
+    Parameters
+    ----------
+    name : {"A", "B"}
+
+    Returns
+    -------
+    LTIGenerator
+    """
+    if name == "A":
+        return step_model() + sinusoid_model(RRO_HZ)
+    if name == "B":
+        return step_model()
+    raise ValueError(f"disturbance model must be 'A' or 'B'; got {name!r}")
+
+
+@dataclass(frozen=True)
+class PlantVariation:
+    """Drive-to-drive variation for the Monte Carlo (relative standard deviations).
+
+    Attributes
+    ----------
+    gain : float
+        Of the gain ``K`` (default 2 %).
+    resonance_hz : float
+        Of the resonance frequency (default 2 %).
+    zeta : float
+        Of the resonance damping (default 10 %).
+    """
+
+    gain: float = 0.02
+    resonance_hz: float = 0.02
+    zeta: float = 0.10
+
+
+def nominal_plant(*, delay: float = TOTAL_DELAY) -> Plant:
+    """Nominal model ``K e^{-s T_d} / s^2`` (eq. 35), state ``[position, velocity]``.
+
+    Examples
+    --------
+    >>> from multirate import hdd
+    >>> p = hdd.nominal_plant()
+    >>> round(hdd.GAIN / 1e8, 3), p.order, round(p.delay * 1e6, 1)
+    (2.337, 2, 76.7)
+    """
+    return Plant.modal(GAIN, [0.0], [0.0], [1.0], delay=delay)
+
+
+def actual_plant(
+    *,
+    resonance_hz: float = RESONANCE["resonance_hz"],
+    zeta: float = RESONANCE["zeta"],
+    kappa: float = RESONANCE["kappa"],
+    gain_error: float = 0.0,
+    delay: float = TOTAL_DELAY,
+) -> Plant:
+    """Simulation plant with the first resonance.
+
+    ``K (1 + gain_error) e^{-s T_d} [1/s^2 + kappa / (s^2 + 2 zeta w_r s + w_r^2)]``,
+    ``w_r = 2 pi resonance_hz``.
+
+    State ``[position, velocity, q_r, q_r']`` (rigid body, then the resonance). With
+    ``kappa = 0`` the resonance is absent (and the state has four components still).
+    """
+    return Plant.modal(
+        GAIN * (1.0 + gain_error), [0.0, resonance_hz], [0.0, zeta], [1.0, kappa], delay=delay
+    )
+
+
+def perturbed_plants(
+    count: int,
+    rng: np.random.Generator,
+    *,
+    variation: PlantVariation = PlantVariation(),
+    resonance_hz: float = RESONANCE["resonance_hz"],
+    zeta: float = RESONANCE["zeta"],
+    kappa: float = RESONANCE["kappa"],
+) -> list[Plant]:
+    """``count`` actual plants with seeded, independent normal variations around the given mode.
+
+    The delay and the residue ``kappa`` stay fixed (a batch shares the delay).
+    """
+    g = rng.standard_normal((count, 3))
+    return [
+        actual_plant(
+            gain_error=variation.gain * gi[0],
+            resonance_hz=resonance_hz * (1 + variation.resonance_hz * gi[1]),
+            zeta=zeta * max(1 + variation.zeta * gi[2], 0.1),
+            kappa=kappa,
+        )
+        for gi in g
+    ]
+
+
+def timing(*, inputs: int = INPUT_MULTIPLICITY, states: int | None = None) -> FrameTiming:
+    """Uniform frame timing at ``T_s`` with ``N`` inputs and ``M = N / 2`` states by default."""
+    return FrameTiming.uniform(
+        SAMPLING_PERIOD,
+        inputs=inputs,
+        states=states if states is not None else max(inputs // 2, 1),
+    )

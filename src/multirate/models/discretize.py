@@ -1,0 +1,206 @@
+"""Exact zero-order-hold integrals by block (Van Loan) matrix exponentials.
+
+Everything in the library that maps a continuous plant to sampled data goes through
+:func:`zoh_blocks` and :func:`held_input_gains`; no ODE solver and no Pade
+approximation is used anywhere.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from .._blas import single_threaded_blas
+from .._validation import as_matrix, fmt
+
+__all__ = ["held_input_gains", "response_from_rest", "zoh_blocks"]
+
+
+def zoh_blocks(
+    A: ArrayLike, B: ArrayLike, times: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """State transition and held-input integral for many interval lengths.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    times : array_like, shape (k,)
+        Interval lengths ``s >= 0`` in seconds.
+
+    Returns
+    -------
+    Phi : ndarray, shape (k, n, n)
+        ``e^{A s}``.
+    Gamma : ndarray, shape (k, n, m)
+        ``int_0^s e^{A sigma} d sigma B``: the state reached from rest after a unit
+        input held for ``s``.
+
+    Notes
+    -----
+    Van Loan's block exponential gives both at once and exactly (to rounding):
+
+    ``expm([[A, B], [0, 0]] s) = [[e^{A s}, int_0^s e^{A sigma} d sigma B], [0, I]]``.
+
+    All exponentials are computed in one batched ``scipy.linalg.expm`` call over
+    the distinct values of ``s``.
+
+    Examples
+    --------
+    >>> from multirate.models.discretize import zoh_blocks
+    >>> Phi, Gamma = zoh_blocks([[0, 1], [0, 0]], [[0], [1]], [0.5])
+    >>> Phi[0]
+    array([[1. , 0.5],
+           [0. , 1. ]])
+    >>> Gamma[0]
+    array([[0.125],
+           [0.5  ]])
+    """
+    A = as_matrix("A", A)
+    B = as_matrix("B", B, rows=A.shape[0])
+    s = np.asarray(times, dtype=float).reshape(-1)
+    n, m = B.shape
+    uniq, inverse = np.unique(s, return_inverse=True)
+    block = np.zeros((uniq.size, n + m, n + m))
+    block[:, :n, :n] = A
+    block[:, :n, n:] = B
+    block *= uniq[:, None, None]
+    if uniq.size:
+        with single_threaded_blas():
+            E = scipy.linalg.expm(block)
+    else:
+        E = block
+    return E[inverse, :n, :n], E[inverse, :n, n:]
+
+
+def held_input_gains(
+    A: ArrayLike,
+    B: ArrayLike,
+    starts: ArrayLike,
+    ends: ArrayLike,
+    window: ArrayLike,
+) -> NDArray[np.float64]:
+    """Effect on ``x(t1)`` of unit inputs held on ``[a, b)``, propagating from ``t0``.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Continuous plant matrices, shapes (n, n) and (n, m).
+    starts, ends : array_like, shape (p,)
+        Interval ``[a_e, b_e)`` on which input ``e`` acts on the plant (s).
+    window : array_like, shape (k, 2)
+        Rows ``(t0, t1)``: propagation from ``x(t0)`` to ``x(t1)``, ``t0 <= t1``.
+
+    Returns
+    -------
+    ndarray, shape (k, n, p * m)
+        ``G[w, :, e]`` such that ``x(t1) = e^{A (t1 - t0)} x(t0) + sum_e G[w, :, e] u_e``.
+
+    Notes
+    -----
+    Only the part of ``[a, b)`` inside ``[t0, t1]`` matters. With the clipped ends
+    ``a'``, ``b'`` the gain is ``e^{A (t1 - b')} Gamma(b' - a')``: the input builds up
+    the state for ``b' - a'`` seconds, then the state evolves freely. This single
+    formula gives eq. (6) and all three cases of eq. (11) of the paper.
+    """
+    a = np.asarray(starts, dtype=float).reshape(-1)
+    b = np.asarray(ends, dtype=float).reshape(-1)
+    win = np.asarray(window, dtype=float).reshape(-1, 2)
+    if win.shape[0] and np.all(win[:, 0] == win[0, 0]):
+        return response_from_rest(A, B, a, b, win[0, 0], win[:, 1])[1]
+    t0 = win[:, :1]
+    t1 = win[:, 1:]
+    a_c = np.clip(a[None, :], t0, t1)
+    b_c = np.clip(b[None, :], t0, t1)
+    free = (t1 - b_c).reshape(-1)
+    held = (b_c - a_c).reshape(-1)
+    Phi, Gam = zoh_blocks(A, B, np.concatenate([free, held]))  # one batched expm
+    gains = np.einsum("kij,kjm->kim", Phi[: free.size], Gam[free.size :])  # (k*p, n, m)
+    k, p = win.shape[0], a.size
+    n, m = gains.shape[1], gains.shape[2]
+    return gains.reshape(k, p, n, m).transpose(0, 2, 1, 3).reshape(k, n, p * m)
+
+
+def response_from_rest(
+    A: ArrayLike,
+    B: ArrayLike,
+    starts: ArrayLike,
+    ends: ArrayLike,
+    t0: float,
+    times: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``x(t) = Phi(t) x(t0) + G(t) u`` at many times ``t >= t0``, with few exponentials.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Continuous plant matrices, shapes (n, n) and (n, m).
+    starts, ends : array_like, shape (p,)
+        Input ``e`` is held on ``[a_e, b_e)``, as in :func:`held_input_gains`.
+    t0 : float
+        Start of the propagation.
+    times : array_like, shape (k,)
+        Instants ``t >= t0``.
+
+    Returns
+    -------
+    Phi : ndarray, shape (k, n, n)
+        ``e^{A (t - t0)}``.
+    G : ndarray, shape (k, n, p * m)
+        Equal to ``held_input_gains(A, B, starts, ends, [[t0, t] for t in times])``.
+
+    Notes
+    -----
+    The interval ends cut ``[t0, max t]`` into pieces on which every input is either
+    on or off. The gains at the cuts ``c_k`` follow one from the other,
+    ``G(c_{k+1}) = e^{A d_k} G(c_k) + Gamma(d_k) S_k`` (``d_k`` the piece's length,
+    ``S_k`` selecting the inputs that are on in it), and the gain at each ``t`` follows
+    from the last cut before it the same way. That needs one block exponential per
+    piece and per ``t``, where the per-window formula of :func:`held_input_gains`
+    needs two per time and input; both are exact to rounding
+    (``e^{A s} e^{A r} = e^{A (s + r)}``). :func:`held_input_gains` uses this whenever
+    its windows share their start.
+
+    Examples
+    --------
+    A unit input held on [0, 1) of the double integrator, seen at t = 0.5 and 2:
+
+    >>> from multirate.models.discretize import response_from_rest
+    >>> Phi, G = response_from_rest([[0, 1], [0, 0]], [[0], [1]], [0.0], [1.0], 0.0, [0.5, 2.0])
+    >>> G[:, :, 0]  # one row per time: position, velocity
+    array([[0.125, 0.5  ],
+           [1.5  , 1.   ]])
+    """
+    A = as_matrix("A", A)
+    B = as_matrix("B", B, rows=A.shape[0])
+    a = np.asarray(starts, dtype=float).reshape(-1)
+    b = np.asarray(ends, dtype=float).reshape(-1)
+    t1 = np.asarray(times, dtype=float).reshape(-1)
+    t0 = float(t0)
+    if np.any(t1 < t0):
+        raise ValueError(f"times must be >= t0 = {t0:g}; got {fmt(t1[t1 < t0])}")
+    n, m = B.shape
+    p = a.size
+    if t1.size == 0:
+        return np.zeros((0, n, n)), np.zeros((0, n, p * m))
+    top = float(np.max(t1))  # inputs matter up to the latest time only
+    cuts = np.unique(np.clip(np.concatenate([[t0], a, b]), t0, top))
+    gaps = np.diff(cuts)
+    piece = np.searchsorted(cuts, t1, side="right") - 1  # last cut at or before t1
+    Phi, Gam = zoh_blocks(A, B, np.concatenate([gaps, t1 - cuts[piece]]))
+    on = (a[None, :] <= cuts[:, None]) & (b[None, :] > cuts[:, None])  # (cuts, p)
+    P_cut = np.empty((cuts.size, n, n))
+    P_cut[0] = np.eye(n)
+    G_cut = np.zeros((cuts.size, n, p * m))
+    for k in range(gaps.size):
+        P_cut[k + 1] = Phi[k] @ P_cut[k]
+        G_cut[k + 1] = Phi[k] @ G_cut[k]
+        for e in np.flatnonzero(on[k]):
+            G_cut[k + 1][:, e * m : (e + 1) * m] += Gam[k]
+    Phi_t, Gam_t = Phi[gaps.size :], Gam[gaps.size :]
+    out = Phi_t @ G_cut[piece]
+    for e in range(p):
+        sel = on[piece, e]
+        out[sel, :, e * m : (e + 1) * m] += Gam_t[sel]
+    return Phi_t @ P_cut[piece], out

@@ -1,0 +1,400 @@
+"""Exact multirate discretization ("lifting") of a delayed plant (paper eqs. 4-11).
+
+See :func:`lift` for what every matrix means, with and without an input delay.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import SingularDesignError, fmt, readonly
+from .discretize import response_from_rest
+from .plant import Plant, PlantLike, as_plant
+from .timing import FrameTiming, as_timing
+
+__all__ = ["LiftedPlant", "lift"]
+
+# A delayed input whose effect ends within this fraction of a frame after the frame
+# instant carries no state (guards against rounding when tau is a multiple of T_f/N).
+_EDGE = 1e-12
+# Scaled condition number beyond which B_tilde is treated as singular.
+_COND_LIMIT = 1e10
+
+
+@dataclass(frozen=True, eq=False)
+class LiftedPlant:
+    """Exact frame-rate model of a plant under multirate hold and evaluation.
+
+    Built by :func:`lift`; the attributes are read-only arrays. ``n`` is the plant
+    order, ``N``/``M`` the input/state multiplicities, ``T_f`` the frame period and
+    ``tau`` the input delay. ``xi[i] = x(i T_f + tau)`` is the plant state at the
+    instant the inputs of hardware frame ``i`` start to reach the plant
+    (``xi[i] = x[i]`` of the paper when ``tau = 0``).
+
+    Attributes
+    ----------
+    plant : Plant
+    timing : FrameTiming
+    A : ndarray, shape (n, n)
+        ``e^{A_c T_f}`` (eq. 5): ``xi[i+1] = A xi[i] + B u[i]``.
+    B : ndarray, shape (n, N)
+        Columns ``b_1 .. b_N`` of eq. (6).
+    C : ndarray, shape (1, n)
+        Plant output matrix ``c_c``.
+    A_tilde : ndarray, shape (n M, n)
+        Blocks ``e^{A_c nu_k T_f}`` (eq. 9).
+    B_tilde : ndarray, shape (n M, N)
+        Blocks ``b_kj`` of eq. (11): ``x(i T_f + tau + nu_k T_f) = A_tilde_k xi[i]
+        + B_tilde_k u[i]``.
+    past_inputs : tuple of (int, int)
+        ``(lag, j)`` for each earlier input ``u_j[i - lag]`` whose effect is still
+        arriving after the frame instant ``i T_f``, oldest first. Empty when
+        ``tau = 0``.
+    frame_A, frame_B, frame_C, frame_D : ndarray
+        The exact frame-rate system from ``u[i]`` to the sampled output
+        ``y[i] = y(i T_f)``, with state ``z[i] = [x(i T_f); past inputs]``:
+        ``z[i+1] = frame_A z[i] + frame_B u[i]``, ``y[i] = frame_C z[i] + frame_D u[i]``.
+        Without delay it is ``(A, B, C, D)``.
+    E : ndarray, shape (n, n_z)
+        ``xi[i] = E z[i]``: the state at ``i T_f + tau`` predicted from the sampled
+        state and the remembered inputs (it does not depend on ``u[i]``).
+    """
+
+    plant: Plant
+    timing: FrameTiming
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    A_tilde: NDArray[np.float64]
+    B_tilde: NDArray[np.float64]
+    past_inputs: tuple[tuple[int, int], ...]
+    frame_A: NDArray[np.float64]
+    frame_B: NDArray[np.float64]
+    frame_C: NDArray[np.float64]
+    frame_D: NDArray[np.float64]
+    E: NDArray[np.float64]
+
+    # --------------------------------------------------------------- shape info
+    @property
+    def n(self) -> int:
+        """Plant order."""
+        return self.plant.order
+
+    @property
+    def N(self) -> int:
+        """Input multiplicity."""
+        return self.timing.N
+
+    @property
+    def M(self) -> int:
+        """State multiplicity."""
+        return self.timing.M
+
+    @property
+    def n_z(self) -> int:
+        """Order of the frame-rate state ``z`` (plant states plus remembered inputs)."""
+        return int(self.frame_A.shape[0])
+
+    @property
+    def period(self) -> float:
+        """Frame period ``T_f`` in seconds."""
+        return self.timing.period
+
+    @property
+    def delay(self) -> float:
+        """Input delay ``tau`` in seconds."""
+        return self.plant.delay
+
+    # -------------------------------------------------------------- block access
+    def A_tilde_k(self, k: int) -> NDArray[np.float64]:
+        """Block ``A_tilde_k`` (k = 1..M), shape (n, n)."""
+        return self.A_tilde[self._rows(k)]
+
+    def B_tilde_k(self, k: int) -> NDArray[np.float64]:
+        """Block ``B_tilde_k`` (k = 1..M), shape (n, N)."""
+        return self.B_tilde[self._rows(k)]
+
+    def _rows(self, k: int) -> slice:
+        if not 1 <= k <= self.M:
+            raise ValueError(f"k must be in 1..M = 1..{self.M}; got {k}")
+        return slice((k - 1) * self.n, k * self.n)
+
+    # ------------------------------------------------------------ inter-sample
+    def state_map(self, offsets: ArrayLike) -> NDArray[np.float64]:
+        """Maps ``[z[i]; u[i]]`` to the plant state at ``i T_f + s``.
+
+        Parameters
+        ----------
+        offsets : array_like, shape (k,)
+            Offsets ``s`` in seconds from the hardware frame instant ``i T_f``,
+            ``0 <= s <= T_f + tau`` (beyond that the next frame's inputs act).
+
+        Returns
+        -------
+        ndarray, shape (k, n, n_z + N)
+            ``x(i T_f + s) = Psi[k] @ concatenate([z[i], u[i]])``, exact.
+        """
+        s = np.asarray(offsets, dtype=float).reshape(-1)
+        hi = self.period + self.delay
+        if np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > hi * (1 + 1e-12)):
+            raise ValueError(
+                f"offsets must be finite and in [0, T_f + tau] = [0, {hi:.6g}] s; got {fmt(s)}"
+            )
+        return _state_map(self.plant, self.timing, self.past_inputs, np.minimum(s, hi))
+
+    def output_map(self, offsets: ArrayLike) -> NDArray[np.float64]:
+        """Maps ``[z[i]; u[i]]`` to the plant output at ``i T_f + s``; shape (k, 1, n_z + N).
+
+        Includes the feedthrough ``D`` of the input acting at that instant (the
+        hold is right-continuous).
+        """
+        s = np.asarray(offsets, dtype=float).reshape(-1)
+        psi = self.state_map(s)
+        out = np.einsum("ij,kjm->kim", self.plant.C, psi)
+        if np.any(self.plant.D):
+            starts, ends = _input_intervals(self.timing, self.delay, self.past_inputs)
+            acting = (starts[None, :] <= s[:, None] + _EDGE * self.period) & (
+                ends[None, :] > s[:, None] + _EDGE * self.period
+            )
+            out[:, :, self.n :] += self.plant.D[0, 0] * acting[:, None, :]
+        return out
+
+    # ------------------------------------------------------------- conversions
+    def to_control(self) -> Any:
+        """The exact frame-rate system as ``control.StateSpace`` (dt = T_f, N inputs).
+
+        Returns
+        -------
+        control.StateSpace
+            State ``z[i] = [x(i T_f); past inputs]``, output ``y[i] = y(i T_f)``.
+        """
+        import control
+
+        return control.ss(self.frame_A, self.frame_B, self.frame_C, self.frame_D, self.period)
+
+    def B_tilde_inverse(self) -> NDArray[np.float64]:
+        """``B_tilde^{-1}``, checked: the inverse every perfect design needs.
+
+        Raises
+        ------
+        ValueError
+            If ``B_tilde`` is not square (``N != n M``), naming the ``N`` that works.
+        SingularDesignError
+            If ``B_tilde`` is singular or nearly so; the message gives its condition
+            number and the evaluation instant with too few input changes before it.
+        """
+        return checked_inverse(self.B_tilde, "B_tilde", self.timing, self.n)
+
+    def __repr__(self) -> str:
+        return (
+            f"LiftedPlant(n={self.n}, N={self.N}, M={self.M}, period={self.period!r}, "
+            f"delay={self.delay!r}, n_z={self.n_z})"
+        )
+
+
+def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
+    """Exact multirate discretization of a SISO plant with input delay (eqs. 4-11).
+
+    Parameters
+    ----------
+    plant : Plant or control.StateSpace or control.TransferFunction
+        Continuous-time SISO plant; its ``delay`` (s) may be any real ``>= 0``.
+    timing : FrameTiming
+        Frame period ``T_f`` and the fractions ``mu`` (input changes) and ``nu``
+        (state evaluations).
+
+    Returns
+    -------
+    LiftedPlant
+        See its attributes for the meaning of every matrix.
+
+    Raises
+    ------
+    TypeError
+        If ``plant`` or ``timing`` has the wrong type.
+    ValueError
+        If the plant is not SISO.
+
+    Notes
+    -----
+    *Timing and delay* (the conventions of ``docs/conventions.md``). Input ``u_j[i]`` is
+    issued by the hardware at ``(i + mu_{j-1}) T_f`` and held until ``(i + mu_j) T_f``;
+    the plant sees it ``tau`` later, on ``[(i + mu_{j-1}) T_f + tau, (i + mu_j) T_f + tau)``. The output
+    is sampled at the hardware instants ``i T_f``. The evaluation instants of frame
+    ``i`` are ``i T_f + tau + nu_k T_f``: measured from the moment the frame's inputs
+    start to arrive, which is the paper's definition when ``tau = 0``.
+
+    *The two models returned.* Relative to ``xi[i] = x(i T_f + tau)`` the delay
+    disappears: ``A, B, A_tilde, B_tilde`` are exactly eqs. (5)-(11) of the paper and
+    are what the perfect tracking and perfect rejection designs use. The sampled
+    output, however, sees the state at ``i T_f``, which also depends on earlier
+    inputs still in flight. ``frame_A .. frame_D`` is the exact frame-rate system for
+    that, with those inputs as extra states (``past_inputs``), and ``E`` predicts
+    ``xi[i]`` from it. For ``N = M = 1`` the frame system is the classic ZOH
+    discretization with a fractional delay (MATLAB's ``c2d`` of a delayed model).
+
+    *Exactness.* Every matrix is an integral of a matrix exponential, computed with
+    Van Loan block exponentials (:func:`multirate.models.discretize.zoh_blocks`); nothing is
+    integrated numerically or approximated.
+
+    Examples
+    --------
+    The double integrator ``1/s^2`` with two inputs per frame (T_f = 1):
+
+    >>> from multirate import FrameTiming, Plant, lift
+    >>> L = lift(Plant([[0, 1], [0, 0]], [[0], [1]], [[1, 0]]),
+    ...          FrameTiming.uniform(1.0, inputs=2))
+    >>> L.B
+    array([[0.375, 0.125],
+           [0.5  , 0.5  ]])
+    >>> L.A_tilde
+    array([[1., 1.],
+           [0., 1.]])
+
+    With an input delay of 0.3 s, the frame-rate state remembers the last input:
+
+    >>> Ld = lift(Plant([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], delay=0.3),
+    ...           FrameTiming.uniform(1.0, inputs=2))
+    >>> Ld.past_inputs, Ld.n_z
+    (((1, 2),), 3)
+    """
+    p = as_plant(plant).require_siso()
+    t = as_timing(timing)
+    T, tau = t.period, p.delay
+    n, N = p.order, t.N
+
+    # (delay-free) eqs. (5), (6), (9), (11), relative to xi[i] = x(i T_f + tau)
+    starts0 = t.mu[:-1] * T
+    ends0 = t.mu[1:] * T
+    offsets = np.concatenate([[T], t.nu * T])
+    Phi, G = response_from_rest(p.A, p.B, starts0, ends0, 0.0, offsets)
+    A = Phi[0]
+    B = G[0]
+    A_tilde = Phi[1:].reshape(-1, n)
+    B_tilde = G[1:].reshape(-1, N)
+
+    # the frame-rate system with the delayed inputs still in flight
+    past = _past_inputs(t, tau)
+    n_p = len(past)
+    n_z = n + n_p
+    psi = _state_map(p, t, past, np.array([T, tau]))
+    frame_A = np.zeros((n_z, n_z))
+    frame_B = np.zeros((n_z, N))
+    frame_A[:n, :n_z] = psi[0, :, :n_z]
+    frame_B[:n] = psi[0, :, n_z:]
+    index = {e: n + i for i, e in enumerate(past)}
+    for (lag, j), row in index.items():
+        if lag == 1:
+            frame_B[row, j - 1] = 1.0
+        else:
+            frame_A[row, index[(lag - 1, j)]] = 1.0
+    E = psi[1, :, :n_z]
+
+    starts, ends = _input_intervals(t, tau, past)
+    acting = (starts <= _EDGE * T) & (ends > _EDGE * T)
+    frame_C = np.zeros((1, n_z))
+    frame_C[:, :n] = p.C
+    frame_C[0, n:] = p.D[0, 0] * acting[:n_p]
+    frame_D = p.D[0, 0] * acting[n_p:].astype(float).reshape(1, N)
+
+    return LiftedPlant(
+        plant=p,
+        timing=t,
+        A=readonly(A),
+        B=readonly(B),
+        C=readonly(p.C),
+        A_tilde=readonly(A_tilde),
+        B_tilde=readonly(B_tilde),
+        past_inputs=past,
+        frame_A=readonly(frame_A),
+        frame_B=readonly(frame_B),
+        frame_C=readonly(frame_C),
+        frame_D=readonly(frame_D),
+        E=readonly(E),
+    )
+
+
+def _past_inputs(timing: FrameTiming, tau: float) -> tuple[tuple[int, int], ...]:
+    """Earlier inputs ``u_j[i - lag]`` still acting on the plant after ``i T_f``."""
+    T = timing.period
+    out: list[tuple[int, int]] = []
+    max_lag = int(np.ceil(tau / T)) + 1
+    for lag in range(max_lag, 0, -1):
+        for j in range(1, timing.N + 1):
+            end = (timing.mu[j] - lag) * T + tau
+            if end > _EDGE * T:
+                out.append((lag, j))
+    return tuple(out)
+
+
+def _input_intervals(
+    timing: FrameTiming, tau: float, past: tuple[tuple[int, int], ...]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Intervals (relative to ``i T_f``) on which past and current inputs act."""
+    T, mu = timing.period, timing.mu
+    lags = np.array([lag for lag, _ in past] + [0] * timing.N, dtype=float)
+    js = np.array([j for _, j in past] + list(range(1, timing.N + 1)), dtype=int)
+    starts = (mu[js - 1] - lags) * T + tau
+    ends = (mu[js] - lags) * T + tau
+    return starts, ends
+
+
+def _state_map(
+    plant: Plant,
+    timing: FrameTiming,
+    past: tuple[tuple[int, int], ...],
+    offsets: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """``x(i T_f + s) = Psi(s) [x(i T_f); past inputs; u[i]]`` for each offset ``s``."""
+    starts, ends = _input_intervals(timing, plant.delay, past)
+    s = np.asarray(offsets, dtype=float).reshape(-1)
+    Phi, G = response_from_rest(plant.A, plant.B, starts, ends, 0.0, s)
+    return np.concatenate([Phi, G], axis=2)
+
+
+def checked_inverse(
+    matrix: NDArray[np.float64], name: str, timing: FrameTiming, n: int
+) -> NDArray[np.float64]:
+    """Inverse of a lifted input matrix, with errors that explain what went wrong."""
+    rows, cols = matrix.shape
+    if rows != cols:
+        hint = (
+            f"use N = n M = {n} x {timing.M} = {n * timing.M} input changes per frame, "
+            f"or M = N / n (N = {timing.N} is "
+            + ("not a multiple of n)" if timing.N % n else f"a multiple of n: M = {timing.N // n})")
+        )
+        raise ValueError(
+            f"{name} must be square for a perfect design (N = n M); got N = {timing.N}, "
+            f"n = {n}, M = {timing.M}, so {name} is {rows} x {cols}: {hint}"
+        )
+    # equilibrate rows and columns so that the test does not depend on units
+    r = np.linalg.norm(matrix, axis=1)
+    c = np.linalg.norm(matrix, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scaled = matrix / np.where(r > 0, r, 1)[:, None] / np.where(c > 0, c, 1)[None, :]
+    cond = float(np.linalg.cond(scaled)) if np.all(r > 0) and np.all(c > 0) else float("inf")
+    if not np.isfinite(cond) or cond > _COND_LIMIT:
+        counts = [int(np.sum(timing.mu[:-1] < nu_k - 1e-12)) for nu_k in timing.nu]
+        short = [k + 1 for k, c_k in enumerate(counts) if c_k < n * (k + 1)]
+        if short:
+            k = short[0]
+            cause = (
+                f"evaluation instant nu_{k} = {timing.nu[k - 1]:g} has only {counts[k - 1]} "
+                f"input changes before it, but fixing {k} state(s) of order {n} needs at "
+                f"least {n * k}; move nu_{k} later or add input changes (mu) before it"
+            )
+        else:
+            cause = (
+                "the timing leaves enough input changes before every evaluation instant, "
+                "so the plant itself is (nearly) uncontrollable, or two instants are too close"
+            )
+        raise SingularDesignError(
+            f"{name} is singular or nearly so (scaled condition number {cond:.3g} > "
+            f"{_COND_LIMIT:.0e}); {cause}. mu = {fmt(timing.mu)}, nu = {fmt(timing.nu)}",
+            cond,
+        )
+    return np.linalg.inv(matrix)

@@ -1,0 +1,188 @@
+"""Discrete-time systems at the frame rate, as python-control ``StateSpace`` objects.
+
+Every controller, factor and filter of the library is a discrete-time
+``control.StateSpace`` whose ``dt`` is the period it runs at, so that it can be handed to
+python-control (``control.feedback``, ``bode_plot``, ``forced_response``) and back
+unchanged. This module holds the few helpers the library needs around them: coercion
+with a checked sampling period, shift-register FIR realizations, and a vectorized
+frequency response at frequencies in **Hz** (python-control's own
+``frequency_response`` takes rad/s).
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import TYPE_CHECKING, Any, TypeAlias
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_matrix, as_vector, fmt
+
+if TYPE_CHECKING:
+    import control
+
+__all__ = [
+    "DiscreteLike",
+    "as_discrete",
+    "fir",
+    "frequency_response_hz",
+    "static_gain",
+]
+
+#: A frame-rate system: a discrete python-control system, or a static gain (a number or
+#: a matrix), which becomes a ``StateSpace`` with no states.
+DiscreteLike: TypeAlias = "control.StateSpace | control.TransferFunction | float | ArrayLike"
+
+
+def static_gain(D: ArrayLike, dt: float) -> control.StateSpace:
+    """A static gain as a discrete ``control.StateSpace`` with no states.
+
+    Parameters
+    ----------
+    D : array_like, shape (p, m)
+        The gain.
+    dt : float
+        Sampling period (s).
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    import control
+
+    G = as_matrix("D", D)
+    p, m = G.shape
+    return control.ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0)), G, dt)
+
+
+def as_discrete(value: Any, name: str, *, dt: float) -> control.StateSpace:
+    """Accept a discrete python-control system or a static gain at sampling period ``dt``.
+
+    Parameters
+    ----------
+    value : control.StateSpace or control.TransferFunction or float or array_like
+        The system; a transfer function is realized with ``control.ss``.
+    name : str
+        Parameter name for error messages.
+    dt : float
+        The period the system must run at (s); relative tolerance 1e-9.
+
+    Returns
+    -------
+    control.StateSpace
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is neither a python-control system nor a number or matrix.
+    ValueError
+        If the system is continuous-time or runs at another period.
+    """
+    import control
+
+    if isinstance(value, numbers.Real | np.ndarray | list) and not isinstance(value, bool):
+        return static_gain(as_matrix(name, value), dt)
+    if not isinstance(value, control.StateSpace | control.TransferFunction):
+        raise TypeError(
+            f"{name} must be a discrete control.StateSpace or control.TransferFunction, or a "
+            f"static gain; got {type(value).__name__}"
+        )
+    if value.dt is None or value.dt is True or not value.dt:
+        raise ValueError(
+            f"{name} must be discrete-time with a numeric sampling period; got dt={value.dt!r}"
+        )
+    if not np.isclose(float(value.dt), dt, rtol=1e-9, atol=0):
+        raise ValueError(
+            f"{name} must have sampling period dt = {dt:.6g} s (the frame period); "
+            f"got dt = {float(value.dt):.6g} s"
+        )
+    return value if isinstance(value, control.StateSpace) else control.ss(value)
+
+
+def fir(taps: list[NDArray[np.float64]], dt: float) -> control.StateSpace:
+    """Finite impulse response ``sum_k taps[k] z^{-k}`` as a shift-register realization.
+
+    Parameters
+    ----------
+    taps : list of ndarray, each of shape (p, m)
+        ``taps[k]`` multiplies ``u[i - k]``.
+    dt : float
+        Sampling period (s).
+
+    Returns
+    -------
+    control.StateSpace
+        ``m (len(taps) - 1)`` states holding ``u[i-1], ..., u[i-K]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from multirate.models.systems import fir
+    >>> g = fir([np.zeros((1, 1)), np.ones((1, 1))], 0.1)   # one sample of delay
+    >>> g.nstates, float(g.dt)
+    (1, 0.1)
+    """
+    import control
+
+    if not taps:
+        raise ValueError(f"taps must not be empty; got {fmt(taps)}")
+    T = [np.atleast_2d(np.asarray(t, dtype=float)) for t in taps]
+    p, m = T[0].shape
+    K = len(T) - 1
+    q = m * K
+    A = np.zeros((q, q))
+    B = np.zeros((q, m))
+    C = np.zeros((p, q))
+    if K:
+        B[:m] = np.eye(m)
+        for k in range(1, K):
+            A[k * m : (k + 1) * m, (k - 1) * m : k * m] = np.eye(m)
+        for k in range(1, K + 1):
+            C[:, (k - 1) * m : k * m] = T[k]
+    return control.ss(A, B, C, T[0], dt)
+
+
+def frequency_response_hz(sys: Any, freq_hz: ArrayLike) -> NDArray[np.complex128]:
+    """``C (zI - A)^{-1} B + D`` at ``z = exp(j 2 pi f dt)``, for frequencies in Hz.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Discrete-time system (or anything with ``A, B, C, D, dt`` arrays).
+    freq_hz : array_like, shape (f,)
+        Frequencies in **Hz** (python-control's ``frequency_response`` takes rad/s).
+
+    Returns
+    -------
+    ndarray, shape (f, p, m)
+        One batched solve for all frequencies; ``inf`` exactly on a pole.
+
+    Examples
+    --------
+    >>> import control
+    >>> from multirate.models.systems import frequency_response_hz
+    >>> g = control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1)
+    >>> frequency_response_hz(g, [0.0]).real
+    array([[[2.]]])
+    """
+    f = as_vector("freq_hz", freq_hz)
+    A = np.asarray(sys.A, dtype=float)
+    B = np.asarray(sys.B, dtype=float)
+    C = np.asarray(sys.C, dtype=float)
+    D = np.asarray(sys.D, dtype=float)
+    z = np.exp(2j * np.pi * f * float(sys.dt))
+    q = A.shape[0]
+    if q == 0:
+        return np.broadcast_to(D.astype(complex), (f.size, *D.shape)).copy()
+    M = z[:, None, None] * np.eye(q) - A
+    out = np.empty((f.size, C.shape[0], B.shape[1]), dtype=complex)
+    try:
+        out[:] = C @ np.linalg.solve(M, B.astype(complex)) + D
+    except np.linalg.LinAlgError:  # a frequency exactly on a pole: go one at a time
+        for i in range(f.size):
+            try:
+                out[i] = C @ np.linalg.solve(M[i], B) + D
+            except np.linalg.LinAlgError:
+                out[i] = np.inf
+    return out
