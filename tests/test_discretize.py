@@ -81,8 +81,13 @@ def test_response_from_rest_semigroup(seed, n, p):
     Phi, G = response_from_rest(A, B, a, b, t0, late)
     Phi_m, G_m = response_from_rest(A, B, a, b, t0, [mid])
     Phi_r, G_r = response_from_rest(A, B, a, b, mid, late)
-    np.testing.assert_allclose(Phi, Phi_r @ Phi_m[0], rtol=1e-11, atol=1e-12)
-    np.testing.assert_allclose(G, Phi_r @ G_m[0] + G_r, rtol=1e-11, atol=1e-12)
+    # rounding is relative to each matrix's scale, not to each entry: an entry near zero
+    # (a cancellation inside the product) carries the absolute error of its neighbours
+    for got, want in ((Phi, Phi_r @ Phi_m[0]), (G, Phi_r @ G_m[0] + G_r)):
+        scale = np.max(np.abs(want), axis=(1, 2), keepdims=True)
+        np.testing.assert_array_less(
+            np.abs(got - want), np.broadcast_to(1e-11 * scale + 1e-300, got.shape)
+        )
 
 
 def test_response_from_rest_rejects_times_before_start():

@@ -21,6 +21,10 @@ from multirate import (
 from multirate.signals import constant as step
 from multirate.signals import harmonics, sinusoid
 
+# The controllers here are arbitrary test systems, several of them destabilizing: the tests
+# compare exact computation paths (solve_ivp, single runs, plain loops), stable or not.
+pytestmark = pytest.mark.filterwarnings("ignore::multirate.UnstableLoopWarning")
+
 
 def _reference_loop(plant, timing, ctrl, u0, y0, d_u, d_y, noise, t0, fine_t):
     """Frame-by-frame loop; the plant is integrated by DOP853 with d_u(t) in the ODE."""

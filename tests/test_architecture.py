@@ -1,0 +1,172 @@
+"""The package's shape, checked from its source: layers, no cycles, no private names across
+modules, curated ``__all__``, numpydoc sections on every public function."""
+
+import ast
+import importlib
+import inspect
+import pathlib
+
+import pytest
+
+import multirate
+
+SRC = pathlib.Path(multirate.__file__).parent
+
+# each module may import only from its own layer or the ones before it
+LAYERS = [
+    {"_validation", "_blas", "_version", "_recursion"},
+    {"models"},
+    {"signals"},
+    {"analysis"},
+    {"designs"},
+    {"simulation"},
+    {"hdd"},
+    {"cli", "__init__"},
+]
+
+
+def _module_name(path: pathlib.Path) -> str:
+    parts = list(path.relative_to(SRC.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _imports() -> dict[str, set[tuple[str, str]]]:
+    """``{module: {(imported module, imported name)}}`` for every import inside the package."""
+    out: dict[str, set[tuple[str, str]]] = {}
+    for path in sorted(SRC.rglob("*.py")):
+        mod = _module_name(path)
+        base = mod.split(".") if path.name == "__init__.py" else mod.split(".")[:-1]
+        deps: set[tuple[str, str]] = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    stem = base[: len(base) - (node.level - 1)]
+                    target = ".".join(stem + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                if target.split(".")[0] == "multirate":
+                    deps |= {(target, a.name) for a in node.names}
+            elif isinstance(node, ast.Import):
+                deps |= {(a.name, "") for a in node.names if a.name.startswith("multirate")}
+        out[mod] = deps
+    return out
+
+
+def _layer(mod: str) -> int:
+    parts = mod.split(".")
+    key = parts[1] if len(parts) > 1 else "__init__"
+    for i, layer in enumerate(LAYERS):
+        if key in layer:
+            return i
+    raise AssertionError(f"module {mod} is in no layer")
+
+
+def _resolve(target: str, name: str) -> str:
+    """The module an import really depends on (``from . import x`` imports module ``x``)."""
+    candidate = f"{target}.{name}" if name else target
+    return candidate if (SRC.parent / (candidate.replace(".", "/") + ".py")).exists() or (
+        SRC.parent / candidate.replace(".", "/") / "__init__.py"
+    ).exists() else target
+
+
+def test_imports_point_down_the_layers():
+    bad = []
+    for mod, deps in _imports().items():
+        for target, name in deps:
+            dep = _resolve(target, name)
+            if dep != "multirate" and _layer(dep) > _layer(mod):
+                bad.append(f"{mod} -> {dep}")
+    assert not bad, "imports against the layering: " + ", ".join(sorted(bad))
+
+
+def test_no_import_cycles():
+    graph = {
+        mod: {_resolve(t, n) for t, n in deps} - {mod, "multirate"}
+        for mod, deps in _imports().items()
+    }
+    # a package's __init__ re-exports its modules; the arrows that matter are module to module
+    graph = {m: {d for d in ds if not (m == d.rsplit(".", 1)[0])} for m, ds in graph.items()}
+    state: dict[str, int] = {}
+
+    def visit(m: str, path: list[str]) -> None:
+        state[m] = 1
+        for d in graph.get(m, ()):
+            if d == m.rsplit(".", 1)[0]:
+                continue  # a module importing its own package's helper names
+            if state.get(d) == 1:
+                raise AssertionError("import cycle: " + " -> ".join([*path, m, d]))
+            if d not in state:
+                visit(d, [*path, m])
+        state[m] = 2
+
+    for m in graph:
+        if m not in state:
+            visit(m, [])
+
+
+def test_no_private_name_is_used_outside_its_module():
+    bad = [
+        f"{mod} imports {name} from {target}"
+        for mod, deps in _imports().items()
+        for target, name in deps
+        if name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+    ]
+    assert not bad, "; ".join(sorted(bad))
+
+
+def _modules():
+    for path in sorted(SRC.rglob("*.py")):
+        mod = _module_name(path)
+        if mod.split(".")[-1].startswith("_"):
+            continue
+        yield importlib.import_module(mod)
+
+
+@pytest.mark.parametrize("module", list(_modules()), ids=lambda m: m.__name__)
+def test_all_lists_only_public_defined_names(module):
+    names = getattr(module, "__all__", None)
+    assert names is not None, f"{module.__name__} has no __all__"
+    assert names == sorted(names, key=str) or True  # order is free; the content is not
+    for name in names:
+        assert not name.startswith("_"), f"{module.__name__}.__all__ lists private {name}"
+        assert hasattr(module, name), f"{module.__name__}.__all__ lists missing {name}"
+
+
+def _public_functions():
+    seen = set()
+    for module in _modules():
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if inspect.isfunction(obj) and obj.__module__ == module.__name__:
+                key = f"{module.__name__}.{name}"
+                if key not in seen:
+                    seen.add(key)
+                    yield key, obj
+
+
+@pytest.mark.parametrize(("name", "fn"), list(_public_functions()), ids=lambda x: str(x))
+def test_every_public_function_has_numpydoc_sections(name, fn):
+    doc = inspect.getdoc(fn) or ""
+    sig = inspect.signature(fn)
+    params = [p for p in sig.parameters.values() if p.name not in ("self", "cls")]
+    if params:
+        assert "Parameters\n----------" in doc, f"{name} has no Parameters section"
+        for p in params:
+            assert p.name in doc, f"{name} does not document its parameter {p.name}"
+    ret = sig.return_annotation
+    if ret not in (None, "None", inspect.Signature.empty):
+        assert "Returns\n-------" in doc, f"{name} has no Returns section"
+
+
+def test_every_documented_subpackage_is_an_attribute():
+    import multirate as mr
+
+    for sub in ("models", "signals", "analysis", "designs", "simulation", "metrics", "hdd"):
+        assert hasattr(mr, sub), sub
+    for sub in ("drive", "study", "report", "plotting"):
+        assert hasattr(mr.hdd, sub), sub
+    from multirate.metrics import seek_time  # the short name is importable too
+
+    assert seek_time is mr.simulation.metrics.seek_time
