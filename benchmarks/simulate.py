@@ -40,7 +40,6 @@ from threadpoolctl import threadpool_limits
 
 import multirate as mr
 from multirate import hdd
-from multirate.response import fine_offsets
 from multirate.simulation import Disturbances
 
 FINE = 20
@@ -53,7 +52,7 @@ def _setup(frames: int):
     traj = mr.seek_trajectory(1.0, 2800.0)
     ff = ptc.feedforward(traj, frames)
     lead = control.tf([0.02, -0.018], [1, -0.3], T)
-    c2 = mr.DiscreteSystem.from_control(-lead)
+    c2 = control.ss(-lead)
     return timing, ff, c2, traj
 
 
@@ -66,13 +65,13 @@ def _loop(plant, timing, ff, c2, noise, fine):
     """
     L = mr.lift(plant, timing)
     n = plant.order
-    out_map = plant.C[0] @ L.state_map(fine_offsets(L, fine))[:, :n, :] if fine else None
+    out_map = plant.C[0] @ L.state_map(L.timing.fine_offsets(fine))[:, :n, :] if fine else None
     R, F = noise.shape
     y_all = np.empty((R, F))
     yf_all = np.empty((R, F, out_map.shape[0])) if fine else None
     for r in range(R):
         z = np.zeros(L.n_z)
-        q = np.zeros(c2.order)
+        q = np.zeros(c2.nstates)
         for i in range(F):
             y = L.frame_C[0] @ z
             m = y + noise[r, i] - ff.y0[i]
@@ -100,10 +99,10 @@ def _interval_loop(plant, timing, ff, c2, noise, fine):
     first = max(e for e in events if e[0] <= 0)  # acting at the frame instant
     pieces = [(0.0, first[1], first[2]), *inside]  # (start offset, lag, j)
     ends = [p[0] for p in pieces[1:]] + [T]
-    Phi, Gam = mr.zoh_blocks(plant.A, plant.B, np.subtract(ends, [p[0] for p in pieces]))
-    s = fine_offsets(mr.lift(plant, timing), fine) if fine else np.zeros(0)
+    Phi, Gam = mr.models.zoh_blocks(plant.A, plant.B, np.subtract(ends, [p[0] for p in pieces]))
+    s = timing.fine_offsets(fine) if fine else np.zeros(0)
     which = np.searchsorted([p[0] for p in pieces], s, side="right") - 1
-    Pf, Gf = mr.zoh_blocks(plant.A, plant.B, s - np.array([pieces[k][0] for k in which]))
+    Pf, Gf = mr.models.zoh_blocks(plant.A, plant.B, s - np.array([pieces[k][0] for k in which]))
     c = plant.C[0]
     fine_maps = [
         (np.flatnonzero(which == k), c @ Pf[which == k], (c @ Gf[which == k])[:, 0])
@@ -114,7 +113,7 @@ def _interval_loop(plant, timing, ff, c2, noise, fine):
     yf_all = np.empty((R, F, s.size)) if fine else None
     for r in range(R):
         x = np.zeros(n)
-        q = np.zeros(c2.order)
+        q = np.zeros(c2.nstates)
         u_hist = []
         for i in range(F):
             y = c @ x

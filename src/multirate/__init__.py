@@ -21,7 +21,7 @@ import sys as _sys
 
 from . import analysis, designs, hdd, models, signals, simulation
 from ._validation import SingularDesignError
-from ._version import __version__
+from ._version import __version__ as __version__
 from .designs import (
     DisturbanceRejectionController,
     Feedforward,

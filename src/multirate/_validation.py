@@ -9,7 +9,7 @@ never surfaces as a NumPy error from deep inside a computation.
 from __future__ import annotations
 
 import numbers
-from typing import Any
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,6 +23,8 @@ __all__ = [
     "fmt",
     "readonly",
 ]
+
+_ScalarT = TypeVar("_ScalarT", bound=np.generic)
 
 
 class SingularDesignError(ValueError):
@@ -40,7 +42,7 @@ class SingularDesignError(ValueError):
         self.condition_number = condition_number
 
 
-def fmt(value: Any, *, limit: int = 120) -> str:
+def fmt(value: object, *, limit: int = 120) -> str:
     """Short printable form of a user value for error messages."""
     try:
         arr = np.asarray(value)
@@ -125,22 +127,22 @@ def as_vector(
 
 def check_scalar(
     name: str,
-    value: Any,
+    value: object,
     *,
     positive: bool = False,
     nonnegative: bool = False,
     unit: str = "",
 ) -> float:
     """Return ``value`` as a finite float, optionally > 0 or >= 0."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
-        if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
-            value = value.item()
-        else:
-            raise TypeError(
-                f"{name} must be a real number{unit and ' in ' + unit}; "
-                f"got {type(value).__name__} {fmt(value)}"
-            )
-    x = float(value)
+    if isinstance(value, numbers.Real | np.floating | np.integer) and not isinstance(value, bool):
+        x = float(value)
+    elif isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        x = float(value.item())
+    else:
+        raise TypeError(
+            f"{name} must be a real number{unit and ' in ' + unit}; "
+            f"got {type(value).__name__} {fmt(value)}"
+        )
     suffix = f" {unit}" if unit else ""
     if not np.isfinite(x):
         raise ValueError(f"{name} must be a finite number{suffix}; got {x}")
@@ -151,7 +153,7 @@ def check_scalar(
     return x
 
 
-def check_integer(name: str, value: Any, *, minimum: int | None = None) -> int:
+def check_integer(name: str, value: object, *, minimum: int | None = None) -> int:
     """Return ``value`` as an int, checking it is integral and >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be an integer; got {type(value).__name__} {fmt(value)}")
@@ -161,7 +163,7 @@ def check_integer(name: str, value: Any, *, minimum: int | None = None) -> int:
     return n
 
 
-def readonly(arr: NDArray[Any]) -> NDArray[Any]:
+def readonly(arr: NDArray[_ScalarT]) -> NDArray[_ScalarT]:
     """Return a private, read-only copy of ``arr``."""
     out = np.array(arr, copy=True)
     out.setflags(write=False)

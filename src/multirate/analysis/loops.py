@@ -9,7 +9,6 @@ responses (seek time, error and PES statistics) are in :mod:`multirate.metrics`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,7 +17,7 @@ from .._validation import as_vector, check_scalar, readonly
 from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.lifting import LiftedPlant, lift
 from ..models.plant import PlantLike, as_plant
-from ..models.systems import frequency_response_hz
+from ..models.systems import DiscreteLike, frequency_response_hz
 from ..models.timing import FrameTiming, as_timing
 
 __all__ = [
@@ -32,14 +31,18 @@ __all__ = [
 
 
 # ------------------------------------------------------------ loop frequency domain
-def _loop(plant: PlantLike, timing: FrameTiming, feedback: Any) -> tuple[LiftedPlant, FrameLoop]:
+def _loop(
+    plant: PlantLike, timing: FrameTiming, feedback: DiscreteLike
+) -> tuple[LiftedPlant, FrameLoop]:
     t_ = as_timing(timing)
     L = lift(as_plant(plant), t_)
     ctrl, spread = frame_feedback(feedback, t_.period, t_.N)
     return L, FrameLoop(L.frame_A, L.frame_B, L.frame_C[0], ctrl, spread)
 
 
-def _runout_loop(loop: FrameLoop) -> tuple[Any, Any, Any]:
+def _runout_loop(
+    loop: FrameLoop,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Frame-rate closed loop driven by runout ``d``: ``w[i+1] = A_cl w + b d``.
 
     The measurement is ``y - d``; ``pe = H_w w - d`` is the position error.
@@ -74,7 +77,7 @@ class LoopResponse:
 
 
 def loop_response(
-    plant: PlantLike, timing: FrameTiming, feedback: Any, freq_hz: ArrayLike
+    plant: PlantLike, timing: FrameTiming, feedback: DiscreteLike, freq_hz: ArrayLike
 ) -> LoopResponse:
     """S and T at the plant output of a multirate loop, at the frame rate.
 
@@ -102,7 +105,7 @@ def loop_response(
     zs = np.exp(2j * np.pi * f * L.period)
     M = zs[:, None, None] * np.eye(A_cl.shape[0]) - A_cl
     rhs = np.broadcast_to(b.astype(complex)[:, None], (f.size, b.size, 1))
-    sens = 1.0 - np.linalg.solve(M, rhs)[..., 0] @ H_w
+    sens = 1.0 - np.asarray(np.linalg.solve(M, rhs), dtype=np.complex128)[..., 0] @ H_w
     return LoopResponse(readonly(f), readonly(open_loop), readonly(sens), readonly(1.0 - sens))
 
 
@@ -135,7 +138,7 @@ class LoopMargins:
     spectral_radius: float
 
 
-def loop_margins(plant: PlantLike, timing: FrameTiming, feedback: Any) -> LoopMargins:
+def loop_margins(plant: PlantLike, timing: FrameTiming, feedback: DiscreteLike) -> LoopMargins:
     """Crossover, phase and gain margins and closed-loop stability of a multirate loop.
 
     Evaluated on the exact SISO frame-rate loop ``L = -P[z] C2[z]`` (delay
@@ -233,7 +236,7 @@ class SteadyStateProfile:
 def sinusoidal_steady_state(
     plant: PlantLike,
     timing: FrameTiming,
-    feedback: Any,
+    feedback: DiscreteLike,
     *,
     freq_hz: float,
     amplitude: float = 1.0,

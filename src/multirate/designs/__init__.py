@@ -43,6 +43,7 @@ __all__ = [
     "design_ptc",
     "design_settling_control",
     "design_single_rate_dob",
+    "design_zpetc",
     "desired_state",
     "gopinath_observer",
     "relative_degree",

@@ -35,6 +35,11 @@ __all__ = [
     "stable_inverse",
 ]
 
+#: One decoupled part of the zero dynamics: ``(Q, W, Pi, pi, stable)`` (see ``_decouple``).
+_Part = tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], bool
+]
+
 
 def relative_degree(plant: PlantLike) -> int:
     """Relative degree ``r`` of a SISO plant: the first k + 1 with ``c A^k b != 0``.
@@ -95,7 +100,7 @@ class StableInverse:
     preview: float
     _Ti: NDArray[np.float64]
     _gen: LTIGenerator
-    _parts: tuple[tuple[NDArray[np.float64], ...], ...]
+    _parts: tuple[_Part, ...]
 
     @property
     def start(self) -> float:
@@ -206,7 +211,7 @@ def stable_inverse(plant: PlantLike, trajectory: Trajectory) -> StableInverse:
             "stable inversion needs a trajectory that leaves rest at zero: y* and its first "
             f"{r - 1} derivatives at the start must be 0; got {fmt(xi0)}"
         )
-    parts: list[tuple[NDArray[np.float64], ...]] = []
+    parts: list[_Part] = []
     preview = 0.0
     if n > r:
         lam = np.linalg.eigvals(A_ee)
@@ -250,7 +255,7 @@ def _decouple(
     sdim: int,
     g: LTIGenerator,
     Theta: NDArray[np.float64],
-) -> list[tuple[NDArray[np.float64], ...]]:
+) -> list[_Part]:
     """Split ``eta' = A_ee eta + A_ex Theta x_g`` into stable and unstable decoupled parts.
 
     Returns tuples ``(Q, W, Pi, pi, stable)`` with ``eta = sum W e`` and each
@@ -344,7 +349,7 @@ def desired_state(plant: PlantLike, trajectory: Trajectory, t: ArrayLike) -> NDA
             "reference model of relative degree >= n)"
         )
     Y = trajectory.derivatives(t, n - 1)  # (n, P)
-    return np.linalg.solve(O, Y).T
+    return np.asarray(np.linalg.solve(O, Y).T, dtype=np.float64)
 
 
 def observability_for_output_derivatives(plant: Plant) -> NDArray[np.float64]:

@@ -51,7 +51,7 @@ class GopinathObserver:
     @property
     def poles(self) -> NDArray[np.complex128]:
         """Observer poles (eigenvalues of ``A_hat``)."""
-        return np.linalg.eigvals(self.A_hat)
+        return np.asarray(np.linalg.eigvals(self.A_hat), dtype=np.complex128)
 
 
 def place(

@@ -72,7 +72,8 @@ class DisturbanceRejectionController:
         """Frame-rate regulator poles: eigenvalues of ``A_tilde_pM + B_tilde_pM F_p``."""
         n, M = self.plant.order, self.lifted.M
         rows = slice((M - 1) * n, M * n)
-        return np.linalg.eigvals(self.A_tilde_p[rows] + self.B_tilde_p[rows] @ self.F_p)
+        poles = np.linalg.eigvals(self.A_tilde_p[rows] + self.B_tilde_p[rows] @ self.F_p)
+        return np.asarray(poles, dtype=np.complex128)
 
     @property
     def observer_poles(self) -> NDArray[np.complex128]:

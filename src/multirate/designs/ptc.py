@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import scipy.linalg
@@ -15,7 +15,7 @@ from .._validation import as_vector, check_integer, check_scalar, readonly
 from ..models.discretize import response_from_rest
 from ..models.lifting import LiftedPlant, lift
 from ..models.plant import PlantLike
-from ..models.systems import as_discrete, fir, static_gain
+from ..models.systems import DiscreteLike, as_discrete, fir, static_gain
 from ..models.timing import FrameTiming
 from ..signals.trajectory import Trajectory
 from .feedforward import Feedforward
@@ -115,7 +115,7 @@ class PerfectTrackingController:
         taps = [np.zeros((1, L.N))] * (d + 1) + [C @ G_s, C @ (Phi_s + G_s @ F) @ L.B]
         return M, fir(taps, dt)
 
-    def c1(self, feedback: Any) -> control.StateSpace:
+    def c1(self, feedback: DiscreteLike) -> control.StateSpace:
         """Feedforward ``C1[z] = (M - C2 N) K`` (eq. 17) for a feedback ``C2[z]``.
 
         Parameters
@@ -144,7 +144,7 @@ class PerfectTrackingController:
         M, Nf = self.coprime_factors()
         return (M - c2 * Nf) * static_gain(self.K, L.period)
 
-    def to_control(self, feedback: Any = None) -> control.StateSpace:
+    def to_control(self, feedback: DiscreteLike | None = None) -> control.StateSpace:
         """The feedforward ``C1[z]`` (eq. 17) for ``feedback`` (default none: ``C1 = M K``).
 
         Parameters
@@ -231,8 +231,7 @@ class PerfectTrackingController:
             )
         T, tau, n, M = L.period, L.delay, L.n, L.M
         first = int(np.floor((t_start - tau) / T + 1e-9))
-        idx = np.arange(first, frames)
-        t = idx * T
+        t = np.arange(first, frames, dtype=np.float64) * T
         t_eval = t[:, None] + tau + L.timing.nu[None, :] * T  # (F, M)
         xs = x_star(np.concatenate([t + tau, t_eval.reshape(-1)]))
         xi = xs[: t.size]  # x*(t_i + tau)

@@ -15,7 +15,7 @@ instant and conditions, which the original designs for longer seeks.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +24,7 @@ from .._validation import check_integer, check_scalar, readonly
 from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.lifting import lift
 from ..models.plant import Plant, PlantLike, as_plant
+from ..models.systems import DiscreteLike
 from ..models.timing import FrameTiming
 from .feedforward import Feedforward
 
@@ -75,7 +76,7 @@ class SettlingController:
         a = check_scalar("amplitude", amplitude)
         k = check_integer("frames", frames, minimum=1)
         return Feedforward(
-            t=readonly(np.arange(k) * self.period),
+            t=readonly(np.arange(k, dtype=np.float64) * self.period),
             u0=readonly(np.zeros((k, 1))),
             y0=readonly(np.full(k, a)),
             initial_feedback_state=readonly(self.ivc * a),
@@ -92,7 +93,7 @@ class SettlingController:
 
 
 def design_settling_control(
-    plant: PlantLike, period: float, feedback: Any, *, cancel: int | None = None
+    plant: PlantLike, period: float, feedback: DiscreteLike, *, cancel: int | None = None
 ) -> SettlingController:
     """Initial value compensation for a mode switch into ``feedback`` at the seek start.
 

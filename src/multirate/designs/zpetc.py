@@ -177,7 +177,7 @@ class ZeroPhaseController:
         y_rest = yd[0]
         u_rest = _dc_input(self, y_rest)
         u0 = scipy.signal.lfilter(num, den, v - y_rest) + u_rest
-        t = (np.arange(K + pv) - pv) * T
+        t = (np.arange(K + pv, dtype=np.float64) - pv) * T
         y_des = np.concatenate([np.full(pv, y_rest), yd[:K]])
         y0 = self._nominal_output(u0, u_rest, y_rest)
         return ZPETCFeedforward(
@@ -215,7 +215,9 @@ def _dc_input(z: ZeroPhaseController, y: float) -> float:
     return y * a1 / b1
 
 
-def _z_to_positive(num: NDArray[np.float64], den: NDArray[np.float64]) -> tuple[Any, Any]:
+def _z_to_positive(
+    num: NDArray[np.float64], den: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Coefficients in ascending powers of z^-1 -> descending powers of z (same length)."""
     m = max(num.size, den.size)
     return np.pad(num, (0, m - num.size)), np.pad(den, (0, m - den.size))
@@ -291,7 +293,7 @@ def design_zpetc(plant: PlantLike, period: float, *, margin: float = 0.1) -> Zer
 
 
 def _cancel_common(
-    zeros: NDArray[np.complex128], poles: NDArray[np.complex128], tol: float = 1e-7
+    zeros: NDArray[np.inexact[Any]], poles: NDArray[np.inexact[Any]], tol: float = 1e-7
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     zl, pl = list(zeros), list(poles)
     for zv in list(zl):

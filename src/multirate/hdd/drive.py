@@ -132,6 +132,15 @@ class PlantVariation:
 def nominal_plant(*, delay: float = TOTAL_DELAY) -> Plant:
     """Nominal model ``K e^{-s T_d} / s^2`` (eq. 35), state ``[position, velocity]``.
 
+    Parameters
+    ----------
+    delay : float, optional
+        Input delay (s); default ``T_d = T_calc + T_equiv``.
+
+    Returns
+    -------
+    Plant
+
     Examples
     --------
     >>> from multirate import hdd
@@ -155,8 +164,20 @@ def actual_plant(
     ``K (1 + gain_error) e^{-s T_d} [1/s^2 + kappa / (s^2 + 2 zeta w_r s + w_r^2)]``,
     ``w_r = 2 pi resonance_hz``.
 
-    State ``[position, velocity, q_r, q_r']`` (rigid body, then the resonance). With
-    ``kappa = 0`` the resonance is absent (and the state has four components still).
+    Parameters
+    ----------
+    resonance_hz, zeta, kappa : float, optional
+        The first mode: frequency (Hz), damping, residue (default :data:`RESONANCE`).
+    gain_error : float, optional
+        Relative error of the gain ``K``.
+    delay : float, optional
+        Input delay (s).
+
+    Returns
+    -------
+    Plant
+        State ``[position, velocity, q_r, q_r']`` (rigid body, then the resonance). With
+        ``kappa = 0`` the resonance is absent (and the state has four components still).
     """
     return Plant.modal(
         GAIN * (1.0 + gain_error), [0.0, resonance_hz], [0.0, zeta], [1.0, kappa], delay=delay
@@ -174,7 +195,21 @@ def perturbed_plants(
 ) -> list[Plant]:
     """``count`` actual plants with seeded, independent normal variations around the given mode.
 
-    The delay and the residue ``kappa`` stay fixed (a batch shares the delay).
+    Parameters
+    ----------
+    count : int
+        Number of plants.
+    rng : numpy.random.Generator
+        Source of the variations.
+    variation : PlantVariation, optional
+        Relative standard deviations.
+    resonance_hz, zeta, kappa : float, optional
+        The nominal first mode.
+
+    Returns
+    -------
+    list of Plant
+        The delay and the residue ``kappa`` stay fixed (a batch shares the delay).
     """
     g = rng.standard_normal((count, 3))
     return [
@@ -189,9 +224,34 @@ def perturbed_plants(
 
 
 def timing(*, inputs: int = INPUT_MULTIPLICITY, states: int | None = None) -> FrameTiming:
-    """Uniform frame timing at ``T_s`` with ``N`` inputs and ``M = N / 2`` states by default."""
+    """Uniform frame timing at ``T_s`` with ``N`` inputs and ``M = N / 2`` states by default.
+
+    Parameters
+    ----------
+    inputs : int, optional
+        ``N`` (default 4, the drive's).
+    states : int, optional
+        ``M`` (default ``max(N // 2, 1)``).
+
+    Returns
+    -------
+    FrameTiming
+    """
     return FrameTiming.uniform(
         SAMPLING_PERIOD,
         inputs=inputs,
         states=states if states is not None else max(inputs // 2, 1),
     )
+
+
+# ------------------------------------------------------------ other values the paper quotes
+# (Table 3 is PAPER_TABLE3 above; the report takes every paper number from this module)
+
+#: Seeks per method and condition averaged in the experiments of Table 3.
+PAPER_SEEKS = 2000
+#: The paper's only statement about the first mechanical resonance: "around 2.7 kHz" (Hz).
+PAPER_RESONANCE_HZ = 2700.0
+#: Open-loop crossover the following-mode controllers of Fig. 11 are designed near (Hz).
+PAPER_FOLLOWING_CROSSOVER_HZ = 500.0
+
+__all__ += ["PAPER_FOLLOWING_CROSSOVER_HZ", "PAPER_RESONANCE_HZ", "PAPER_SEEKS"]

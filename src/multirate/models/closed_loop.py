@@ -9,12 +9,12 @@ ordering (``[z; q]``: plant frame state, then controller state).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .systems import as_discrete
+from .systems import DiscreteLike, as_discrete
 
 if TYPE_CHECKING:
     import control
@@ -23,7 +23,7 @@ __all__ = ["FrameLoop", "frame_feedback"]
 
 
 def frame_feedback(
-    feedback: Any, period: float, N: int
+    feedback: DiscreteLike | None, period: float, N: int
 ) -> tuple[control.StateSpace, NDArray[np.float64]]:
     """The feedback as a frame-rate system and the map spreading its output onto the N inputs.
 
@@ -80,7 +80,7 @@ class FrameLoop:
     Phi: NDArray[np.float64]
     Gam: NDArray[np.float64]
     H: NDArray[np.float64]
-    controller: Any
+    controller: control.StateSpace
     spread: NDArray[np.float64]
     Gd: NDArray[np.float64] | None = None
 

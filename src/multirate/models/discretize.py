@@ -200,7 +200,7 @@ def response_from_rest(
             G_cut[k + 1][:, e * m : (e + 1) * m] += Gam[k]
     Phi_t, Gam_t = Phi[gaps.size :], Gam[gaps.size :]
     out = Phi_t @ G_cut[piece]
-    for e in range(p):
-        sel = on[piece, e]
-        out[sel, :, e * m : (e + 1) * m] += Gam_t[sel]
+    for j in range(p):
+        sel = on[piece, j]
+        out[sel, :, j * m : (j + 1) * m] += Gam_t[sel]
     return Phi_t @ P_cut[piece], out

@@ -6,7 +6,7 @@ See :func:`lift` for what every matrix means, with and without an input delay.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,6 +15,9 @@ from .._validation import SingularDesignError, fmt, readonly
 from .discretize import response_from_rest
 from .plant import Plant, PlantLike, as_plant
 from .timing import FrameTiming, as_timing
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["LiftedPlant", "lift"]
 
@@ -164,7 +167,7 @@ class LiftedPlant:
         return out
 
     # ------------------------------------------------------------- conversions
-    def to_control(self) -> Any:
+    def to_control(self) -> control.StateSpace:
         """The exact frame-rate system as ``control.StateSpace`` (dt = T_f, N inputs).
 
         Returns
@@ -223,8 +226,8 @@ def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
     -----
     *Timing and delay* (the conventions of ``docs/conventions.md``). Input ``u_j[i]`` is
     issued by the hardware at ``(i + mu_{j-1}) T_f`` and held until ``(i + mu_j) T_f``;
-    the plant sees it ``tau`` later, on ``[(i + mu_{j-1}) T_f + tau, (i + mu_j) T_f + tau)``. The output
-    is sampled at the hardware instants ``i T_f``. The evaluation instants of frame
+    the plant sees it ``tau`` later, on ``[(i + mu_{j-1}) T_f + tau, (i + mu_j) T_f + tau)``.
+    The output is sampled at the hardware instants ``i T_f``. The evaluation instants of frame
     ``i`` are ``i T_f + tau + nu_k T_f``: measured from the moment the frame's inputs
     start to arrive, which is the paper's definition when ``tau = 0``.
 
@@ -397,4 +400,4 @@ def checked_inverse(
             f"{_COND_LIMIT:.0e}); {cause}. mu = {fmt(timing.mu)}, nu = {fmt(timing.nu)}",
             cond,
         )
-    return np.linalg.inv(matrix)
+    return np.asarray(np.linalg.inv(matrix), dtype=np.float64)

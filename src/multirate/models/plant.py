@@ -66,7 +66,9 @@ class Plant:
     A: NDArray[np.float64]
     B: NDArray[np.float64]
     C: NDArray[np.float64]
-    D: NDArray[np.float64] | None = None
+    # None (the default) is replaced by zeros((p, m)) in __post_init__, so the attribute
+    # is always an array
+    D: NDArray[np.float64] = None  # type: ignore[assignment]
     _: KW_ONLY
     delay: float = 0.0
 

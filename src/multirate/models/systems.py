@@ -12,7 +12,7 @@ frequency response at frequencies in **Hz** (python-control's own
 from __future__ import annotations
 
 import numbers
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,7 +56,7 @@ def static_gain(D: ArrayLike, dt: float) -> control.StateSpace:
     return control.ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0)), G, dt)
 
 
-def as_discrete(value: Any, name: str, *, dt: float) -> control.StateSpace:
+def as_discrete(value: DiscreteLike, name: str, *, dt: float) -> control.StateSpace:
     """Accept a discrete python-control system or a static gain at sampling period ``dt``.
 
     Parameters
@@ -81,7 +81,9 @@ def as_discrete(value: Any, name: str, *, dt: float) -> control.StateSpace:
     """
     import control
 
-    if isinstance(value, numbers.Real | np.ndarray | list) and not isinstance(value, bool):
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return static_gain(as_matrix(name, float(value)), dt)
+    if isinstance(value, np.ndarray | list):
         return static_gain(as_matrix(name, value), dt)
     if not isinstance(value, control.StateSpace | control.TransferFunction):
         raise TypeError(
@@ -143,7 +145,7 @@ def fir(taps: list[NDArray[np.float64]], dt: float) -> control.StateSpace:
     return control.ss(A, B, C, T[0], dt)
 
 
-def frequency_response_hz(sys: Any, freq_hz: ArrayLike) -> NDArray[np.complex128]:
+def frequency_response_hz(sys: control.StateSpace, freq_hz: ArrayLike) -> NDArray[np.complex128]:
     """``C (zI - A)^{-1} B + D`` at ``z = exp(j 2 pi f dt)``, for frequencies in Hz.
 
     Parameters

@@ -188,7 +188,19 @@ class FrameTiming:
 
 
 def as_timing(value: object, name: str = "timing") -> FrameTiming:
-    """Return ``value`` if it is a :class:`FrameTiming`, else raise a TypeError naming ``name``."""
+    """Return ``value`` if it is a :class:`FrameTiming`, else raise a TypeError naming ``name``.
+
+    Parameters
+    ----------
+    value : object
+        The argument to check.
+    name : str, optional
+        Its parameter name, for the message.
+
+    Returns
+    -------
+    FrameTiming
+    """
     if not isinstance(value, FrameTiming):
         raise TypeError(f"{name} must be a multirate.FrameTiming; got {type(value).__name__}")
     return value

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
@@ -123,7 +123,8 @@ class LTIGenerator:
         -------
         LTIGenerator
         """
-        return LTIGenerator(self.A, self.c, initial_state, self.label)
+        x0 = as_vector("initial_state", initial_state, size=self.order)
+        return LTIGenerator(self.A, self.c, x0, self.label)
 
     def __add__(self, other: LTIGenerator) -> LTIGenerator:
         if not isinstance(other, LTIGenerator):
@@ -186,7 +187,7 @@ class LTIGenerator:
         return out[0] if tt.ndim == 0 else out.reshape(*tt.shape, q)
 
     @cached_property
-    def _schur(self) -> tuple[NDArray[np.complex128], NDArray[Any]] | None:
+    def _schur(self) -> tuple[NDArray[np.complex128], NDArray[np.complex128]] | None:
         return _normal_schur(self.A)
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
@@ -241,7 +242,9 @@ class LTIGenerator:
         return f"LTIGenerator(order={self.order}, {kind}, label={self.label!r})"
 
 
-def _normal_schur(A: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[Any]] | None:
+def _normal_schur(
+    A: NDArray[np.float64],
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]] | None:
     """``(eigenvalues, Z)`` with ``A = Z diag Z^H`` (Z unitary) when ``A`` is normal, else None."""
     T, Z = scipy.linalg.schur(A.astype(complex), output="complex")
     off = T - np.diag(np.diag(T))

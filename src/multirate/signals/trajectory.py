@@ -160,6 +160,11 @@ def seek_trajectory(amplitude: float, cutoff_hz: float, *, start: float = 0.0) -
     start : float, optional
         Start time (s).
 
+    Returns
+    -------
+    SeekTrajectory
+        In closed form, with its generator (``.generator``) for stable inversion.
+
     Examples
     --------
     >>> from multirate import seek_trajectory

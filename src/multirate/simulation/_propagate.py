@@ -53,13 +53,13 @@ def run_linear(
     traj[0, :nw, :] = np.concatenate([z0, q0], axis=-1).reshape(-1, nw).T
     traj[:, nw : nw + N, :] = runs_last(U0, 2)
     traj[:, nw + N, :] = runs_last(m_bar, 1)
-    if nd:
+    if dU is not None and loop.Gd is not None:
         traj[:, nw + N + 1 :, :] = runs_last(dU, 2)
     lead = Gam.shape[:-2]
     Bx = np.zeros((*lead, nw, nx))
     Bx[..., :n_z, :N] = Gam
     Bx[..., N] = loop.measurement_gain()
-    if nd:
+    if dU is not None and loop.Gd is not None:
         Bx[..., :n_z, N + 1 :] = loop.Gd
     recurse_driven(loop.matrix(), Bx, traj)
     # [z; u] = P [w; x]: z is the first part of w;

@@ -8,7 +8,7 @@ in :mod:`multirate.analysis`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,6 +25,9 @@ __all__ = [
     "settling_time",
     "tracking_error",
 ]
+
+#: A per-run value: a float for one run, an array over the runs of a batch.
+PerRun: TypeAlias = "float | NDArray[np.float64]"
 
 
 # --------------------------------------------------------------------- seek time
@@ -90,17 +93,17 @@ class SeekTime:
         Sampling period ``T_s`` used for the ``*_periods`` values.
     """
 
-    fine_s: Any
-    sampled_s: Any
+    fine_s: PerRun
+    sampled_s: PerRun
     period_s: float
 
     @property
-    def fine_periods(self) -> Any:
+    def fine_periods(self) -> PerRun:
         """Fine-grid seek time in units of ``T_s``."""
         return self.fine_s / self.period_s
 
     @property
-    def sampled_periods(self) -> Any:
+    def sampled_periods(self) -> PerRun:
         """Sampled seek time in units of ``T_s``."""
         return self.sampled_s / self.period_s
 
@@ -157,10 +160,10 @@ def seek_time(
 class ErrorStats:
     """Max and RMS of the tracking error at the samples and on the fine grid."""
 
-    max_sampled: Any
-    rms_sampled: Any
-    max_fine: Any
-    rms_fine: Any
+    max_sampled: PerRun
+    rms_sampled: PerRun
+    max_fine: PerRun
+    rms_fine: PerRun
 
 
 def tracking_error(
@@ -183,7 +186,7 @@ def tracking_error(
     lo = -np.inf if start is None else start
     hi = np.inf if stop is None else stop
 
-    def stats(t: NDArray[np.float64], e: NDArray[np.float64]) -> tuple[Any, Any]:
+    def stats(t: NDArray[np.float64], e: NDArray[np.float64]) -> tuple[PerRun, PerRun]:
         sel = (t >= lo) & (t <= hi)
         if not sel.any():
             nan = np.full(e.shape[:-1], np.nan)
@@ -210,8 +213,8 @@ class PESStatistics:
         The repeatable position error per sector.
     """
 
-    rro_pp: Any
-    nrro_3sigma: Any
+    rro_pp: PerRun
+    nrro_3sigma: PerRun
     rpe: NDArray[np.float64]
 
 

@@ -92,7 +92,7 @@ def open_loop_response(
     T, F = lifted.period, U.shape[-2]
 
     zs, z_end = propagate(lifted.frame_A, lifted.frame_B, z0, U)
-    t = t0 + T * np.arange(F)
+    t = t0 + T * np.arange(F, dtype=np.float64)
     x = zs[..., :n]
     y = zs @ lifted.frame_C[0] + U @ lifted.frame_D[0]
 

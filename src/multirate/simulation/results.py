@@ -141,7 +141,7 @@ class SimulationResult:
         v, fmap = self.fine_vectors, self.fine_map
         n = self.x.shape[-1]
         batch = self.y.shape[:-1]
-        if v is None:
+        if v is None or fmap is None:
             return frozen(np.zeros((*batch, 0, n)))
         return frozen((v @ fmap).reshape(*batch, self.t_fine.size, n))
 

@@ -12,7 +12,7 @@ import numbers
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,16 +22,37 @@ from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.discretize import held_input_gains
 from ..models.lifting import LiftedPlant, lift
 from ..models.plant import Plant, PlantLike, as_plant
+from ..models.systems import DiscreteLike
 from ..models.timing import FrameTiming, as_timing
 from ..signals.disturbance import augment
 from ..signals.generator import LTIGenerator
 from ..signals.trajectory import Trajectory
-from .propagate import run_linear, run_stepwise, runs_first, runs_last
+from ._propagate import run_linear, run_stepwise, runs_first, runs_last
 from .results import SimulationResult, frozen
 
 __all__ = ["Actuator", "Disturbances", "UnstableLoopWarning", "simulate"]
 
 SignalLike = LTIGenerator | Callable[[NDArray[np.float64]], ArrayLike]
+
+
+class FeedforwardLike(Protocol):
+    """What ``simulate(feedforward=...)`` reads (a :class:`multirate.designs.Feedforward` is one).
+
+    It may also carry an ``initial_feedback_state`` (array_like, shape (q,)).
+    """
+
+    @property
+    def t(self) -> ArrayLike:
+        """Frame instants (s), spaced by the frame period."""
+
+    @property
+    def u0(self) -> ArrayLike:
+        """Inputs, shape (F, N) or (R, F, N)."""
+
+    @property
+    def y0(self) -> ArrayLike:
+        """Nominal output, shape (F,) or (R, F)."""
+
 
 # From this many numbers per frame (runs x frame-vector length) on, the fine grid is one
 # product per frame for all runs, written in place; below it, the frame vectors are first
@@ -169,7 +190,7 @@ class _Runs:
         return (counts.pop(),) if counts else ()
 
 
-def _plants(plant: Any, runs: _Runs) -> list[Plant]:
+def _plants(plant: PlantLike | Sequence[PlantLike], runs: _Runs) -> list[Plant]:
     if isinstance(plant, Sequence) and not isinstance(plant, str):
         plants = [as_plant(p, f"plant[{i}]") for i, p in enumerate(plant)]
         if not plants:
@@ -206,7 +227,7 @@ class _FeedforwardArrays:
 
 
 def _feedforward(
-    feedforward: Any, frames: int | None, timing: FrameTiming, runs: _Runs
+    feedforward: FeedforwardLike | None, frames: int | None, timing: FrameTiming, runs: _Runs
 ) -> _FeedforwardArrays:
     T, N = timing.period, timing.N
     if feedforward is None:
@@ -279,7 +300,9 @@ def _warn_if_unstable(loop: FrameLoop) -> None:
     bad = np.flatnonzero(rho > 1.0 + 1e-9)
     if bad.size:
         which = (
-            "the plant" if rho.size == 1 else f"{bad.size} of {rho.size} plants (plant[{bad[0]}], ..)"
+            "the plant"
+            if rho.size == 1
+            else f"{bad.size} of {rho.size} plants (plant[{bad[0]}], ..)"
         )
         warnings.warn(
             UnstableLoopWarning(
@@ -292,7 +315,9 @@ def _warn_if_unstable(loop: FrameLoop) -> None:
         )
 
 
-def _eval_signal(sig: Any, t: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+def _eval_signal(
+    sig: Callable[[NDArray[np.float64]], ArrayLike], t: NDArray[np.float64], name: str
+) -> NDArray[np.float64]:
     if not callable(sig):
         raise TypeError(
             f"{name} must be a signal, trajectory or callable of t; got {type(sig).__name__}"
@@ -313,8 +338,8 @@ def simulate(
     timing: FrameTiming,
     *,
     frames: int | None = None,
-    feedforward: Any = None,
-    feedback: Any = None,
+    feedforward: FeedforwardLike | None = None,
+    feedback: DiscreteLike | None = None,
     reference: Trajectory | Callable[[NDArray[np.float64]], ArrayLike] | None = None,
     disturbances: Disturbances | None = None,
     actuator: Actuator | None = None,
@@ -413,9 +438,11 @@ def simulate(
     n = plants[0].order
     ff = _feedforward(feedforward, frames, t_, counter)
     F, t0 = ff.frames, ff.t0
-    generator = dist.input if isinstance(dist.input, LTIGenerator) else None
+    generator = None
     held = None
-    if dist.input is not None and generator is None:
+    if isinstance(dist.input, LTIGenerator):
+        generator = dist.input
+    elif dist.input is not None:
         held = counter.array("input disturbance", dist.input, (F, N), "(held per input)")
     noise = None if dist.noise is None else counter.array("noise", dist.noise, (F,), "")
     if runs is not None:
@@ -424,7 +451,7 @@ def simulate(
     if noise is None and dist.noise_std > 0:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         noise = dist.noise_std * rng.standard_normal((*batch, F))
-    t = t0 + T * np.arange(F)
+    t = t0 + T * np.arange(F, dtype=np.float64)
 
     # ------------------------------------------------ set-up: models and the loop
     lifted = [lift(p if generator is None else augment(p, generator), t_) for p in plants]
@@ -502,7 +529,9 @@ def simulate(
     )
 
 
-def _fine_grid(lifted: LiftedPlant, fine: Any, offsets: ArrayLike | None) -> NDArray[np.float64]:
+def _fine_grid(
+    lifted: LiftedPlant, fine: int | None, offsets: ArrayLike | None
+) -> NDArray[np.float64]:
     """Offsets of the fine grid: K points per input interval, or explicit offsets."""
     if offsets is None:
         if isinstance(fine, bool) or not isinstance(fine, numbers.Integral):
