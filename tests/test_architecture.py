@@ -66,9 +66,12 @@ def _layer(mod: str) -> int:
 def _resolve(target: str, name: str) -> str:
     """The module an import really depends on (``from . import x`` imports module ``x``)."""
     candidate = f"{target}.{name}" if name else target
-    return candidate if (SRC.parent / (candidate.replace(".", "/") + ".py")).exists() or (
-        SRC.parent / candidate.replace(".", "/") / "__init__.py"
-    ).exists() else target
+    return (
+        candidate
+        if (SRC.parent / (candidate.replace(".", "/") + ".py")).exists()
+        or (SRC.parent / candidate.replace(".", "/") / "__init__.py").exists()
+        else target
+    )
 
 
 def test_imports_point_down_the_layers():

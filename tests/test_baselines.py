@@ -242,7 +242,9 @@ def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
         design_settling_control(hdd.nominal_plant(), T, fb.feedback, cancel=3)
     with pytest.raises(ValueError, match=r"feedback has no states"):
         design_settling_control(hdd.nominal_plant(), T, -0.01)
-    with pytest.raises(ValueError, match=r"initial_feedback_state must be finite with shape \(2,\)"):
+    with pytest.raises(
+        ValueError, match=r"initial_feedback_state must be finite with shape \(2,\)"
+    ):
         simulate(
             hdd.nominal_plant(),
             FrameTiming.uniform(T, inputs=1),

@@ -30,3 +30,15 @@ def test_demo_bad_inputs_exits_2(capsys):
         main(["demo", "--inputs", "0"])
     assert info.value.code == 2
     assert "--inputs must be an integer >= 1; got 0" in capsys.readouterr().err
+
+
+def test_reproduce_help_states_defaults_from_the_library(capsys):
+    from multirate.hdd import drive
+
+    with pytest.raises(SystemExit) as info:
+        main(["reproduce", "--help"])
+    assert info.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"(default {drive.PAPER_SEEKS}, as in the paper's experiment)" in out
+    assert f"(default {drive.RESONANCE['resonance_hz']:g})" in out
+    assert "NOTES" not in out

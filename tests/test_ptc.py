@@ -95,7 +95,9 @@ def test_command_response_is_one_at_all_frequencies(delay):
         ff = ptc.feedforward(traj, 40)
         # instants t_i + tau: the frame instants of the plant-side grid (nu_M = 1)
         te = ff.t + delay
-        r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
+        r = open_loop_response(
+            ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te
+        )
         np.testing.assert_allclose(r.y_fine, traj(te), rtol=0, atol=1e-9)
         if delay == 0.0:
             np.testing.assert_allclose(ff.y0, traj(ff.t), rtol=0, atol=1e-9)
@@ -146,7 +148,9 @@ def test_coprime_factors(delay):
             frequency_response_hz(Nf, f)[:, 0, :], (L.C @ L.B)[None, 0, :] / z[:, None], atol=1e-12
         )
         np.testing.assert_allclose(
-            frequency_response_hz(Mf, f), np.eye(4) + (ptc.F @ L.B)[None] / z[:, None, None], atol=1e-12
+            frequency_response_hz(Mf, f),
+            np.eye(4) + (ptc.F @ L.B)[None] / z[:, None, None],
+            atol=1e-12,
         )
 
 

@@ -75,7 +75,8 @@ def test_closed_loop_matches_solve_ivp_loop(multirate_ctrl):
     rng = np.random.default_rng(0)
     F = 12
     if multirate_ctrl:  # one input, three outputs
-        ctrl = control.ss([[0.5]], [[1.0]], [[-0.1], [-0.05], [0.02]], [[-0.2], [-0.1], [-0.05]], 1.0
+        ctrl = control.ss(
+            [[0.5]], [[1.0]], [[-0.1], [-0.05], [0.02]], [[-0.2], [-0.1], [-0.05]], 1.0
         )
     else:
         ctrl = control.ss([[1.0]], [[1.0]], [[-0.02]], [[-0.15]], 1.0)  # PI, paper sign
@@ -280,7 +281,8 @@ def test_bad_input():
     ):
         simulate(plant, timing, feedforward=ff, feedback=np.ones((3, 1)))
     with pytest.raises(
-        ValueError, match=r"feedforward u0 must have shape \(5, 2\) or \(runs, 5, 2\) with N = 2 \(timing.N\)"
+        ValueError,
+        match=r"feedforward u0 must have shape \(5, 2\) or \(runs, 5, 2\) with N = 2 \(timing.N\)",
     ):
         simulate(
             plant, timing, feedforward=Feedforward(np.arange(5.0), np.zeros((5, 4)), np.zeros(5))
@@ -321,7 +323,8 @@ def test_bad_input():
     ):
         simulate(plant, timing, frames=3, disturbances=Disturbances(output=lambda t: np.nan * t))
     with pytest.raises(
-        TypeError, match=r"output disturbance must be a multirate signal \(LTIGenerator\) or a callable"
+        TypeError,
+        match=r"output disturbance must be a multirate signal \(LTIGenerator\) or a callable",
     ):
         Disturbances(output=3.0)
     with pytest.raises(ValueError, match=r"limit must be > 0; got -1.0"):

@@ -1,6 +1,7 @@
 """Command-line interface: a thin layer over the library.
 
-``multirate reproduce --out DIR`` regenerates the paper's tables and figures;
+``multirate reproduce --out DIR`` regenerates the paper's tables and figures
+(:func:`multirate.hdd.study.reproduce`, then :func:`multirate.hdd.report.write_outputs`);
 ``multirate demo`` lifts the paper's HDD plant and prints the matrices.
 """
 
@@ -14,12 +15,16 @@ import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._version import __version__
 from .hdd import drive as hdd
 from .models.lifting import lift
+
+if TYPE_CHECKING:
+    from .hdd.study import ReproduceConfig
 
 __all__ = ["main"]
 
@@ -64,60 +69,61 @@ def _check_out(parser: argparse.ArgumentParser, out: Path, force: bool) -> None:
         parser.error(f"--out {out}: the parent folder {parent} is not writable")
 
 
+def _config(args: argparse.Namespace) -> ReproduceConfig:
+    from .hdd.study import ReproduceConfig
+
+    given = (("resonance_hz", args.resonance_hz), ("zeta", args.zeta), ("kappa", args.kappa))
+    resonance = {k: v for k, v in given if v is not None}
+    return ReproduceConfig(seeks=args.seeks, seed=args.seed, resonance=resonance)
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Give ``tmp`` the usual mode and make it ``out`` (replacing an old ``out``)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; give it the usual mode
+    if out.exists():  # --force: swap the finished folder in, then drop the old one
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
+        os.replace(out, old / out.name)
+        os.replace(tmp, out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out)
+
+
 def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from .hdd.report import write_outputs
-    from .hdd.study import ReproduceConfig, progress_total, reproduce
+    from tqdm import tqdm
+
+    from .hdd.report import OUTPUT_FILES, write_outputs
+    from .hdd.study import progress_total, reproduce
 
     out = Path(args.out)
     _check_out(parser, out, args.force)
-    resonance = {
-        k: v
-        for k, v in (
-            ("resonance_hz", args.resonance_hz),
-            ("zeta", args.zeta),
-            ("kappa", args.kappa),
-        )
-        if v is not None
-    }
-    cfg = ReproduceConfig(seeks=args.seeks, seed=args.seed, resonance=resonance)
+    cfg = _config(args)
     parent = out.resolve().parent
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
     except OSError as exc:
         parser.error(f"--out {out}: cannot create a folder in {parent}: {exc.strerror}")
     start = time.perf_counter()
-    try:
-        from tqdm import tqdm
-
-        with tqdm(
+    try:  # the study and every file go to tmp; out appears only when all is written
+        bar = tqdm(
             total=progress_total(cfg),
             desc="reproducing",
             unit="seek",
             file=sys.stderr,
             disable=args.quiet,
-        ) as bar:
+        )
+        with bar:
             rep = reproduce(cfg, progress=bar.update)
         write_outputs(rep, tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; give it the usual mode
-        if out.exists():  # --force: swap the finished folder in, then drop the old one
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=parent))
-            os.replace(out, old / out.name)
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
+        _move_into_place(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    t3 = rep.table3
-    print(
-        f"wrote {out}/ (report.html, table3.json/.csv/.md, fig8/9/11.png, results.json) "
-        f"in {time.perf_counter() - start:.1f} s"
-    )
-    for cond in ("A", "B"):
-        p, z, c = t3[cond]["PTC"], t3[cond]["ZPETC"], t3[cond]["Conventional"]
+    print(f"wrote {out}/ ({', '.join(OUTPUT_FILES)}) in {time.perf_counter() - start:.1f} s")
+    for cond, row in rep.table3.items():
+        p, z, c = row["PTC"], row["ZPETC"], row["Conventional"]
         print(
             f"  condition {cond}: PTC {p.mean_Ts:.2f} T_s (continuous {p.fine_mean_Ts:.2f}), "
             f"ZPETC {z.mean_Ts:.2f} T_s (continuous {z.fine_mean_Ts:.2f}), "
@@ -127,6 +133,12 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``multirate`` argument parser (commands ``reproduce`` and ``demo``).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     parser = argparse.ArgumentParser(
         prog="multirate",
         description="Multirate digital servo control (Fujimoto & Hori, 2002).",
@@ -143,19 +155,25 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--seeks",
         type=int,
-        default=2000,
-        help="Monte Carlo seeks per method and condition (default 2000)",
+        default=hdd.PAPER_SEEKS,
+        help=f"Monte Carlo seeks per method and condition (default {hdd.PAPER_SEEKS}, "
+        "as in the paper's experiment)",
     )
     rep.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     rep.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    res = hdd.RESONANCE
     rep.add_argument(
         "--resonance-hz",
         type=float,
         default=None,
-        help="actual plant's first resonance in Hz (default 2700)",
+        help=f"actual plant's first resonance in Hz (default {res['resonance_hz']:g})",
     )
-    rep.add_argument("--zeta", type=float, default=None, help="its damping (default 0.05)")
-    rep.add_argument("--kappa", type=float, default=None, help="its residue (default -0.3)")
+    rep.add_argument(
+        "--zeta", type=float, default=None, help=f"its damping (default {res['zeta']:g})"
+    )
+    rep.add_argument(
+        "--kappa", type=float, default=None, help=f"its residue (default {res['kappa']:g})"
+    )
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
@@ -165,7 +183,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``multirate`` console command."""
+    """Entry point of the ``multirate`` console command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status (0); invalid arguments exit with status 2 (``SystemExit``).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "func"):

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = ["DisturbanceRejectionController", "design_pdr", "min_norm_place"]
 
+
 @dataclass(frozen=True, eq=False)
 class DisturbanceRejectionController:
     """Perfect disturbance rejection controller (eqs. 27-34); built by :func:`design_pdr`.

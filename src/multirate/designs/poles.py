@@ -181,5 +181,3 @@ def checked_regulator(
             f"regulator needs n = {n} poles (one per plant state); got {regulator.poles.size}"
         )
     return regulator
-
-

@@ -32,6 +32,9 @@ __all__ = [
     "GAIN",
     "INPUT_MULTIPLICITY",
     "MASS",
+    "PAPER_FOLLOWING_CROSSOVER_HZ",
+    "PAPER_RESONANCE_HZ",
+    "PAPER_SEEKS",
     "PAPER_TABLE3",
     "RESONANCE",
     "RRO_AMPLITUDE",
@@ -253,5 +256,3 @@ PAPER_SEEKS = 2000
 PAPER_RESONANCE_HZ = 2700.0
 #: Open-loop crossover the following-mode controllers of Fig. 11 are designed near (Hz).
 PAPER_FOLLOWING_CROSSOVER_HZ = 500.0
-
-__all__ += ["PAPER_FOLLOWING_CROSSOVER_HZ", "PAPER_RESONANCE_HZ", "PAPER_SEEKS"]

@@ -1,7 +1,8 @@
 """Figures of the reproduction (Figs. 8, 9 and 11), drawn from a :class:`Reproduction`.
 
-Plotting is kept apart from computation: every function takes computed results and
-returns a matplotlib ``Figure``; nothing here simulates or designs.
+Plotting is kept apart from computation: every function takes the typed results of
+:func:`multirate.hdd.study.reproduce` and returns a matplotlib ``Figure``; nothing here
+simulates or designs.
 """
 
 from __future__ import annotations
@@ -11,10 +12,17 @@ from typing import Any
 import numpy as np
 
 from . import drive as hdd
+from .study import RESONANT, Reproduction
 
 __all__ = ["figure8", "figure9", "figure11"]
 
-_COLORS = {"PTC": "C0", "ZPETC": "C3"}
+_COLORS = {"PTC": "C0", "ZPETC": "C3", RESONANT: "C2"}
+_KIND_COLORS = {"N=2": "C0", "N=4": "C2", "single-rate": "C3"}
+_COMMAND_STYLES = {
+    "PTC (samples)": ("C0", "-"),
+    "PTC (evaluation instants)": ("C0", ":"),
+    "ZPETC": ("C3", "-"),
+}
 
 
 def _plt() -> Any:
@@ -26,16 +34,26 @@ def _plt() -> Any:
     return plt
 
 
-def figure8(rep: Any) -> Any:
-    """Fig. 8: the 1-trk seek (condition A) on the actual plant, PTC vs ZPETC.
+def figure8(rep: Reproduction) -> Any:
+    """Fig. 8: the condition-A seek (1 trk) on the actual plant, PTC vs ZPETC.
 
     (a) position, (b) tracking error (continuous, with the samples marked), (c) control
     input, (d) distribution of the continuous seek time over the Monte Carlo (in place of
-    the paper's experiment; on the samples nearly every 1-trk seek takes 3 T_s).
+    the paper's experiment; on the samples the seek times are whole numbers of ``T_s``).
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The computed study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     plt = _plt()
     T = hdd.SAMPLING_PERIOD
-    traj = hdd.CONDITIONS["A"].trajectory()
+    cond = hdd.CONDITIONS["A"]
+    traj = cond.trajectory()
     fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
     tmax = 12 * T
     for method, sim in rep.example.items():
@@ -52,7 +70,7 @@ def figure8(rep: Any) -> Any:
     tt = np.linspace(-T, tmax, 400)
     ax[0, 0].plot(tt * 1e3, traj(tt), "k--", lw=1, label="y* (eq. 36)")
     tol = hdd.SEEK_TOLERANCE
-    ax[0, 0].axhspan(1 - tol, 1 + tol, color="0.9", zorder=0)
+    ax[0, 0].axhspan(cond.amplitude - tol, cond.amplitude + tol, color="0.9", zorder=0)
     ax[0, 0].set(title="(a) position (simulation)", xlabel="time [ms]", ylabel="position [trk]")
     ax[0, 1].set(
         title="(b) error y* - y (line: continuous, dots: samples)",
@@ -63,8 +81,7 @@ def figure8(rep: Any) -> Any:
     for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    methods = [m for m in ("PTC", "ZPETC", "PTC, resonance model") if m in rep.table3["A"]]
-    colors = {**_COLORS, "PTC, resonance model": "C2"}
+    methods = [m for m in ("PTC", "ZPETC", RESONANT) if m in rep.table3["A"]]
     every = np.concatenate([rep.table3["A"][m].fine_samples_Ts for m in methods])
     every = every[np.isfinite(every)]
     bins = np.linspace(every.min() - 0.05, every.max() + 0.05, 40) if every.size else 10
@@ -75,7 +92,7 @@ def figure8(rep: Any) -> Any:
             v,
             bins=bins,
             alpha=0.55,
-            color=colors[method],
+            color=_COLORS[method],
             label=f"{method}: mean {st.fine_mean_Ts:.2f} T_s (samples {st.mean_Ts:.2f})",
         )
     ax[1, 1].set(
@@ -84,25 +101,34 @@ def figure8(rep: Any) -> Any:
         ylabel="seeks",
     )
     ax[1, 1].legend(fontsize=7)
-    fig.suptitle("Fig. 8: 1-track seek, condition A (actual plant with 2.7 kHz resonance)")
+    fig.suptitle(
+        f"Fig. 8: {cond.amplitude:g}-track seek, condition A (actual plant with "
+        f"{rep.config.resonance['resonance_hz'] / 1e3:g} kHz resonance)"
+    )
     fig.tight_layout()
     return fig
 
 
-def figure9(rep: Any) -> Any:
-    """Fig. 9: command response ``y[z] / y*[z]`` of PTC and ZPETC (nominal plant)."""
+def figure9(rep: Reproduction) -> Any:
+    """Fig. 9: command response ``y[z] / y*[z]`` of PTC and ZPETC (nominal plant).
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The computed study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
-    f = rep.command_freq_hz
+    f = rep.command.freq_hz
     fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
-    styles = {
-        "PTC (samples)": ("C0", "-"),
-        "PTC (evaluation instants)": ("C0", ":"),
-        "ZPETC": ("C3", "-"),
-    }
-    for name, g in rep.command.items():
-        c, ls = styles[name]
-        ax[0].plot(f, 20 * np.log10(np.abs(g)), color=c, ls=ls, label=name)
-        ax[1].plot(f, np.degrees(np.angle(g)), color=c, ls=ls, label=name)
+    for curve in rep.command.curves:
+        c, ls = _COMMAND_STYLES[curve.name]
+        g = curve.response
+        ax[0].plot(f, 20 * np.log10(np.abs(g)), color=c, ls=ls, label=curve.name)
+        ax[1].plot(f, np.degrees(np.angle(g)), color=c, ls=ls, label=curve.name)
     ax[0].set(ylabel="gain [dB]", title="Fig. 9: frequency responses y[z]/y*[z] (with preview)")
     ax[1].set(ylabel="phase [deg]", xlabel="frequency [Hz]")
     ax[0].set_ylim(-6, 1)
@@ -114,25 +140,33 @@ def figure9(rep: Any) -> Any:
     return fig
 
 
-def figure11(rep: Any) -> Any:
-    """Fig. 11: following mode. (a) S and T; (b) error transient; (c) steady state in detail."""
+def figure11(rep: Reproduction) -> Any:
+    """Fig. 11: following mode. (a) S and T; (b) error transient; (c) steady state in detail.
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The computed study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
-    fol = rep.following
     T = hdd.SAMPLING_PERIOD
     tau = hdd.TOTAL_DELAY
     fig = plt.figure(figsize=(12, 9))
     gs = fig.add_gridspec(3, 2)
     aS, aT = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])
-    colors = {"N=2": "C0", "N=4": "C2", "single-rate": "C3"}
-    for key, lr in fol["loops"].items():
-        model, kind = key.split(", ")
-        ls = "-" if model == "A" else "--"
-        lab = f"model ({model}) {kind}"
+    for case in rep.following:
+        lr = case.loop
+        ls = "-" if case.model == "A" else "--"
+        lab = f"model ({case.model}) {case.kind}"
         for axis, values in ((aS, lr.sensitivity), (aT, lr.complementary)):
             axis.semilogx(
                 lr.freq_hz,
                 20 * np.log10(np.maximum(np.abs(values), 1e-12)),
-                color=colors[kind],
+                color=_KIND_COLORS[case.kind],
                 ls=ls,
                 label=lab,
             )
@@ -151,37 +185,42 @@ def figure11(rep: Any) -> Any:
     for a in (aS, aT):
         a.grid(alpha=0.3, which="both")
         a.legend(fontsize=7)
+    transients = [(c, c.transient) for c in rep.following if c.transient is not None]
     aB = fig.add_subplot(gs[1, :])
-    for key, sim in fol["transient"].items():
-        kind = key.split(", ")[1]
+    for case, sim in transients:
         aB.plot(
-            sim.t_fine * 1e3, -sim.pe_fine, color=colors[kind], lw=0.8, label=f"model (A) {kind}"
+            sim.t_fine * 1e3,
+            -sim.pe_fine,
+            color=_KIND_COLORS[case.kind],
+            lw=0.8,
+            label=f"model ({case.model}) {case.kind}",
         )
     aB.set(
-        title="(b) position error, 120 Hz runout of 1 trk from t = 0 (nominal plant)",
+        title=f"(b) position error, {hdd.RRO_HZ:g} Hz runout of {hdd.RRO_AMPLITUDE:g} trk "
+        "from t = 0 (nominal plant)",
         xlabel="time [ms]",
         ylabel="error [trk]",
     )
     aB.grid(alpha=0.3)
     aB.legend(fontsize=8)
     aC = fig.add_subplot(gs[2, :])
-    for kind in ("N=2", "N=4", "single-rate"):
-        key = f"A, {kind}"
-        sim = fol["transient"][key]
+    nm = hdd.TRACK_PITCH * 1e9
+    for case, sim in transients:
         t0 = sim.t[-6]
         keep = sim.t_fine >= t0
+        color = _KIND_COLORS[case.kind]
         aC.plot(
             (sim.t_fine[keep] - t0) / T,
-            -sim.pe_fine[keep] * hdd.TRACK_PITCH * 1e9,
-            color=colors[kind],
-            label=f"model (A) {kind}",
+            -sim.pe_fine[keep] * nm,
+            color=color,
+            label=f"model ({case.model}) {case.kind}",
         )
         ks = sim.t >= t0
-        aC.plot(
-            (sim.t[ks] - t0) / T, -sim.pe[ks] * hdd.TRACK_PITCH * 1e9, "o", color=colors[kind], ms=4
-        )
+        aC.plot((sim.t[ks] - t0) / T, -sim.pe[ks] * nm, "o", color=color, ms=4)
+    # the evaluation instants of every multirate controller (N = 4: M = 2; N = 2: M = 1)
+    nus = sorted({float(nu) for c in rep.following if c.inputs > 1 for nu in c.timing.nu})
     for k in range(6):
-        for nu in (0.5, 1.0):  # M = 2 for N = 4; M = 1 (nu = 1) for N = 2
+        for nu in nus:
             aC.axvline(k + (tau / T + nu) % 1.0, color="0.85", lw=0.6, zorder=0)
     aC.set(
         title="(c) steady state: dots = samples, grey lines = evaluation instants "

@@ -1,5 +1,10 @@
 """Files of the reproduction: Table 3 (JSON, CSV, Markdown), figures and one HTML report.
 
+Everything here only formats a :class:`~multirate.hdd.study.Reproduction`: the numbers,
+including the derived ones the report states (:class:`~multirate.hdd.study.Findings`),
+are computed by :func:`~multirate.hdd.study.reproduce`, and the paper's values come from
+:mod:`multirate.hdd.drive` (``PAPER_TABLE3`` and the ``PAPER_*`` constants).
+
 :func:`write_outputs` writes into an existing, empty folder; the CLI gives it a
 temporary folder and moves it into place only when everything is written, so that a
 folder the user asked for is never left half-written.
@@ -18,7 +23,7 @@ import numpy as np
 
 from .._version import __version__
 from . import drive as hdd
-from .study import RESONANT, Reproduction
+from .study import RESONANT, RING_FROM_TS, Comparison, Reproduction, SeekStats
 
 __all__ = ["OUTPUT_FILES", "table3_dict", "write_outputs"]
 
@@ -33,38 +38,64 @@ OUTPUT_FILES = (
     "report.html",
 )
 
+_PAPER_METHODS = ("PTC", "ZPETC", "Conventional")
+_TABLE_METHODS = (*_PAPER_METHODS, RESONANT)
+_CONVENTIONS_DOC = "docs/conventions.md"  # the project's conventions, in the repository
 
+
+# ---------------------------------------------------------------------- tables and JSON
 def table3_dict(rep: Reproduction) -> dict[str, Any]:
-    """``{"A": {"PTC": {...}, "ZPETC": {...}, "Conventional": {...}}, "B": {...}}``.
+    """Table 3 as plain data, with the paper's values beside the simulated ones.
 
+    ``{"A": {"PTC": {...}, "ZPETC": {...}, "Conventional": {...}, ...}, "B": {...}}``.
     Each simulated entry has the sampled seek time (``mean_ms``, ``mean_Ts``,
     ``std_Ts``: what the drive sees, comparable to the experiment), the continuous one
     (``fine_*``), the settled fraction and the paper's values (``paper_ms``,
     ``paper_Ts``). "Conventional" is this project's approximation of the paper's mode
-    switching with initial value compensation (:mod:`multirate.settling`), marked
-    ``"approximation": true``.
+    switching with initial value compensation (:mod:`multirate.designs.settling`), marked
+    ``"approximation": true``; the PTC on the resonant model is beyond the paper.
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The computed study.
+
+    Returns
+    -------
+    dict
+        ``table[condition][method]`` of plain numbers, strings and booleans.
     """
     out: dict[str, Any] = {}
-    for cond in ("A", "B"):
+    for cond in hdd.CONDITIONS:
         out[cond] = {}
-        for method in ("PTC", "ZPETC", "Conventional"):
-            d = rep.table3[cond][method].as_dict()
+        for method in _PAPER_METHODS:
+            d: dict[str, Any] = dict(rep.table3[cond][method].as_dict())
             ms, ts = hdd.PAPER_TABLE3[cond][method]
             d.update({"paper_ms": ms, "paper_Ts": ts})
             if method == "Conventional":
                 d["approximation"] = True
             out[cond][method] = d
-        d = rep.table3[cond][RESONANT].as_dict()
-        d["beyond_the_paper"] = "PTC designed on the resonant 4th-order model (N = 4, M = 1)"
+        d = dict(rep.table3[cond][RESONANT].as_dict())
+        d["beyond_the_paper"] = f"PTC designed on the resonant {_resonant_model(rep)}"
         out[cond][RESONANT] = d
     return out
+
+
+def _resonant_order(rep: Reproduction) -> str:
+    n = rep.ptc_resonance.lifted.n
+    return {1: "1st", 2: "2nd", 3: "3rd"}.get(n, f"{n}th") + "-order"
+
+
+def _resonant_model(rep: Reproduction) -> str:
+    L = rep.ptc_resonance.lifted
+    return f"{_resonant_order(rep)} model (N = {L.N}, M = {L.M})"
 
 
 def _rows(rep: Reproduction) -> list[list[str]]:
     t3 = table3_dict(rep)
     rows = []
-    for cond in ("A", "B"):
-        for method in ("PTC", "ZPETC", "Conventional", RESONANT):
+    for cond in hdd.CONDITIONS:
+        for method in _TABLE_METHODS:
             d = t3[cond][method]
             rows.append(
                 [
@@ -121,327 +152,405 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def _comparisons(c: dict[str, Comparison] | None) -> dict[str, Any] | None:
+    if c is None:
+        return None
+    return {k: {"ptc": v.ptc, "zpetc": v.zpetc, "faster": v.faster} for k, v in c.items()}
+
+
 def _results(rep: Reproduction) -> dict[str, Any]:
+    """Every number of the run, for ``results.json``."""
     cfg = rep.config
-    return _jsonable(
-        {
-            "version": __version__,
-            "config": {
-                "seeks": cfg.seeks,
-                "seed": cfg.seed,
-                "noise_trk": cfg.noise,
-                "variation": vars(cfg.variation),
-                "feedback_crossover_hz": cfg.feedback_crossover_hz,
-                "feedback_phase_margin_deg": cfg.feedback_phase_margin_deg,
-                "seek_frames": cfg.seek_frames,
-                "points_per_frame": cfg.points_per_frame,
-                "resonance": cfg.resonance,
-                "delay_s": hdd.TOTAL_DELAY,
-                "sampling_period_s": hdd.SAMPLING_PERIOD,
-                "seek_tolerance_trk": hdd.SEEK_TOLERANCE,
-            },
-            "feedback": {
-                "crossover_hz": rep.feedback.crossover_hz,
-                "phase_margin_deg": rep.feedback.phase_margin_deg,
-                "gain_margin_db": rep.feedback.gain_margin_db,
-            },
-            "table3": table3_dict(rep),
-            "noise_free_seek_Ts": rep.nominal_seek_Ts,
-            "ptc_max_error_at_evaluation_instants_trk": rep.ptc_tracking_error,
-            "command_response": {
-                name: {
-                    "max_gain_deviation_from_1": float(np.max(np.abs(np.abs(g) - 1))),
-                    "max_abs_phase_deg": float(np.max(np.abs(np.degrees(np.angle(g))))),
-                    "gain_at_nyquist": float(np.abs(g[-1])),
-                }
-                for name, g in rep.command.items()
-            },
-            "following": rep.following["checks"],
-            "sensitivity": rep.sensitivity,
-        }
+    fd = rep.findings
+    return dict(
+        _jsonable(
+            {
+                "version": __version__,
+                "config": {
+                    "seeks": cfg.seeks,
+                    "seed": cfg.seed,
+                    "noise_trk": cfg.noise,
+                    "variation": vars(cfg.variation),
+                    "feedback_crossover_hz": cfg.feedback_crossover_hz,
+                    "feedback_phase_margin_deg": cfg.feedback_phase_margin_deg,
+                    "seek_frames": cfg.seek_frames,
+                    "points_per_frame": cfg.points_per_frame,
+                    "resonance": cfg.resonance,
+                    "delay_s": hdd.TOTAL_DELAY,
+                    "sampling_period_s": hdd.SAMPLING_PERIOD,
+                    "seek_tolerance_trk": hdd.SEEK_TOLERANCE,
+                },
+                "feedback": {
+                    "crossover_hz": rep.feedback.crossover_hz,
+                    "phase_margin_deg": rep.feedback.phase_margin_deg,
+                    "gain_margin_db": rep.feedback.gain_margin_db,
+                },
+                "table3": table3_dict(rep),
+                "noise_free_seek_Ts": {
+                    cond: {
+                        m: {"sampled_Ts": s.sampled_Ts, "fine_Ts": s.fine_Ts}
+                        for m, s in row.items()
+                    }
+                    for cond, row in rep.nominal_seeks.items()
+                },
+                "ptc_max_error_at_evaluation_instants_trk": rep.ptc_tracking_error,
+                "command_response": {
+                    c.name: {
+                        "max_gain_deviation_from_1": c.max_gain_deviation,
+                        "max_abs_phase_deg": c.max_abs_phase_deg,
+                        "gain_at_nyquist": c.gain_at_nyquist,
+                    }
+                    for c in rep.command.curves
+                },
+                "following": {
+                    case.label: {
+                        "evaluation_instants": case.evaluation_error,
+                        "samples": case.sampled_error,
+                        "between": case.max_error,
+                        "crossover_hz": case.margins_nominal.crossover_hz,
+                        "phase_margin_deg": case.margins_nominal.phase_margin_deg,
+                        "gain_margin_db": case.margins_nominal.gain_margin_db,
+                        "actual_stable": case.margins_actual.stable,
+                    }
+                    for case in rep.following
+                },
+                "sensitivity": [
+                    {
+                        "change": row.change,
+                        "resonance": row.resonance,
+                        "seeks": row.seeks,
+                        **{
+                            cond: {m: s.as_dict() for m, s in by_method.items()}
+                            for cond, by_method in row.stats.items()
+                        },
+                    }
+                    for row in rep.sensitivity
+                ],
+                "findings": {
+                    "sampled": _comparisons(fd.sampled),
+                    "continuous": _comparisons(fd.continuous),
+                    "no_resonance_continuous": _comparisons(fd.no_resonance),
+                    "trajectory_settling_Ts": fd.trajectory_settling_Ts,
+                    "peak_seek_error_trk": fd.peak_seek_error,
+                    "ringing_after_Ts": RING_FROM_TS,
+                    "ringing_trk": fd.ringing,
+                    "early_motion_fraction": fd.early_motion,
+                    "quantization_A": [
+                        {"method": q.method, "samples": q.samples, "fraction": q.fraction}
+                        for q in fd.quantization
+                    ],
+                },
+            }
+        )
     )
 
 
+# ---------------------------------------------------------------------- formatting helpers
 def _fmt(x: float, digits: int = 3) -> str:
     return "nan" if not np.isfinite(x) else f"{x:.{digits}g}"
 
 
-RING_FROM_TS = 6.0  # "after the seek": later than this many T_s from its start
+def _pct(x: float) -> str:
+    """A fraction as a percentage with one decimal, never ``-0.0%``."""
+    text = f"{x:.1%}"
+    return "0.0%" if text == "-0.0%" else text
 
 
-def _ringing(rep: Reproduction) -> dict[str, float]:
-    """Peak |error| of the noise-free condition-A seek after ``RING_FROM_TS``."""
-    out = {}
-    for method, sim in rep.example.items():
-        late = sim.t_fine > RING_FROM_TS * hdd.SAMPLING_PERIOD
-        out[method] = float(np.max(np.abs(sim.e_fine[late])))
-    return out
+def _verdict(c: Comparison) -> str:
+    return "the same" if c.faster is None else f"{c.faster} faster"
 
 
-def _trajectory_settling() -> dict[str, float]:
-    """When y* itself enters the seek band for good, in T_s (the floor of exact tracking)."""
-    from ..simulation.metrics import settling_time
-
-    T = hdd.SAMPLING_PERIOD
-    out = {}
-    for name, cond in hdd.CONDITIONS.items():
-        t = np.linspace(0, 40 * T, 8001)
-        rem = cond.amplitude - cond.trajectory()(t)
-        out[name] = float(settling_time(t, rem, hdd.SEEK_TOLERANCE)) / T
-    return out
+def _faster(c: Comparison, unit: str = "T_s") -> str:
+    if c.faster is None:
+        return f"the two tie ({c.ptc:.2f} {unit})"
+    return f"{c.faster} is faster ({c.ptc:.2f} vs {c.zpetc:.2f} {unit}, PTC vs ZPETC)"
 
 
-def _faster(p: float, z: float, unit: str = "T_s") -> str:
-    if abs(p - z) < 0.005:
-        return f"the two tie ({p:.2f} {unit})"
-    who = "PTC" if p < z else "ZPETC"
-    return f"{who} is faster ({p:.2f} vs {z:.2f} {unit}, PTC vs ZPETC)"
+def _paper_Ts(cond: str, method: str) -> float:
+    return hdd.PAPER_TABLE3[cond][method][1]
 
 
-def _no_resonance_sentence(rep: Reproduction) -> str:
-    rows = [r for r in rep.sensitivity if r["change"] == {"kappa": 0.0}]
-    if not rows:
-        return ""
-    r = rows[0]
-    a = _faster(r["A"]["PTC"]["fine_mean_Ts"], r["A"]["ZPETC"]["fine_mean_Ts"])
-    b = _faster(r["B"]["PTC"]["fine_mean_Ts"], r["B"]["ZPETC"]["fine_mean_Ts"])
-    return (
-        "Without the resonance (kappa = 0, sensitivity table), on the continuous response "
-        f"{a} in condition A and {b} in condition B."
-    )
+def _us(seconds: float) -> str:
+    return f"{seconds * 1e6:.1f} us"
 
 
-def _quantization_sentence(rep: Reproduction) -> str:
-    parts = []
-    for method in ("PTC", "ZPETC"):
-        st = rep.table3["A"][method].samples_Ts
-        st = st[np.isfinite(st)]
-        if not st.size:
-            continue
-        k = np.round(st)
-        mode = float(np.bincount(k.astype(int)).argmax())
-        parts.append(f"{np.mean(k == mode):.1%} of the {method} seeks take {mode:.0f} samples")
-    p, z = rep.table3["A"]["PTC"], rep.table3["A"]["ZPETC"]
-    return (
-        "for condition A "
-        + " and ".join(parts)
-        + "; on the samples "
-        + _faster(p.mean_Ts, z.mean_Ts)
-        + ", on the continuous response "
-        + _faster(p.fine_mean_Ts, z.fine_mean_Ts)
-        + "."
-    )
-
-
-def _report_html(rep: Reproduction, res: dict[str, Any]) -> str:
-    cfg = rep.config
-    t3 = res["table3"]
+# ---------------------------------------------------------------------- report sections
+def _summary(rep: Reproduction) -> str:
+    t3, fd, cmd = rep.table3, rep.findings, rep.command
     A, B = t3["A"], t3["B"]
-    cmd = res["command_response"]
-    fol = res["following"]
-    sens_rows = []
-    for row in rep.sensitivity:
-        change = ", ".join(f"{k} = {v:g}" for k, v in row["change"].items()) or "as assumed"
-        r = [change]
-        for cond in ("A", "B"):
-            for m in ("PTC", "ZPETC"):
-                r.append(f"{row[cond][m]['mean_Ts']:.2f} / {row[cond][m]['fine_mean_Ts']:.2f}")
-        sens_rows.append(r)
-    sens_header = ["resonance", "A: PTC", "A: ZPETC", "B: PTC", "B: ZPETC"]
-    fol_rows = [
-        [
-            key,
-            _fmt(v["evaluation_instants"]),
-            _fmt(v["samples"]),
-            _fmt(v["between"]),
-            f"{v['crossover_hz']:.0f}",
-            f"{v['phase_margin_deg']:.1f}",
-            f"{v['gain_margin_db']:.1f}",
-            "yes" if v["actual_stable"] else "NO",
-        ]
-        for key, v in fol.items()
-    ]
-    fol_header = [
-        "controller",
-        "at evaluation instants [trk]",
-        "at samples [trk]",
-        "max over the frame [trk]",
-        "crossover [Hz]",
-        "PM [deg]",
-        "GM [dB]",
-        "stable with resonance",
-    ]
+    a2, a4 = rep.following_case("A", "N=2"), rep.following_case("A", "N=4")
+    a1 = rep.following_case("A", "single-rate")
+    res = rep.ptc_resonance.lifted
 
-    def verdict(cond: str, key: str) -> str:
-        p, z = t3[cond]["PTC"][key], t3[cond]["ZPETC"][key]
-        if abs(p - z) < 0.005:
-            return "the same"
-        return "PTC faster" if p < z else "ZPETC faster"
+    def seek_item(cond: str, lead: str) -> str:
+        p, z = t3[cond]["PTC"], t3[cond]["ZPETC"]
+        c = hdd.CONDITIONS[cond]
+        return f"""<li><b>Seek time, condition {cond} ({c.amplitude:g} trk):</b> PTC
+{p.mean_Ts:.2f} T_s, ZPETC {z.mean_Ts:.2f} T_s at the samples ({_verdict(fd.sampled[cond])});
+{lead} {p.fine_mean_Ts:.2f} vs {z.fine_mean_Ts:.2f} T_s ({_verdict(fd.continuous[cond])}).
+Paper (experiment): {_paper_Ts(cond, "PTC"):.3g} vs {_paper_Ts(cond, "ZPETC"):.3g} T_s.</li>"""
 
-    nf = rep.nominal_seek_Ts
-    ring = _ringing(rep)
-    traj_settle = _trajectory_settling()
-    early = {
-        m: float(np.interp(0.0, sim.t_fine, sim.pe_fine)) / hdd.CONDITIONS["A"].amplitude
-        for m, sim in rep.example.items()
-    }
-    seek_err = {m: float(np.max(np.abs(sim.e_fine))) for m, sim in rep.example.items()}
-    no_res_sentence = _no_resonance_sentence(rep)
-    quant_sentence = _quantization_sentence(rep)
-    cancelled = ", ".join(f"{abs(p):.3f}" for p in rep.settling.cancelled_poles)
-    zeros_kept = ", ".join(f"{z.real:.2f}" for z in rep.zpetc.zeros_kept) or "none"
-    css = (
-        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;"
-        "text-align:right}th{background:#eee}td:first-child,td:nth-child(2){text-align:left}"
-        "img{max-width:100%;border:1px solid #ddd}.note{background:#fff8e0;padding:.6em 1em}"
-    )
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<title>multirate: reproduction of Fujimoto &amp; Hori (2002), section 3</title>
-<style>{css}</style></head><body>
-<h1>Reproduction of the HDD study (Fujimoto &amp; Hori, 2002, section 3)</h1>
-<p>multirate {html.escape(__version__)}, Python {html.escape(platform.python_version())}.
-{cfg.seeks} Monte Carlo seeks per method and condition, seed {cfg.seed}. All numbers on this
-page are computed by this run; the paper's are quoted beside them.</p>
-
-<h2>Summary</h2>
+    return f"""<h2>Summary</h2>
 <ul>
 <li><b>Perfect tracking holds.</b> On the nominal model the PTC state equals the desired state at
 every evaluation instant to {_fmt(rep.ptc_tracking_error)} trk, and its command response
 y/y* is 1 at all frequencies at the evaluation instants (max deviation
-{_fmt(cmd["PTC (evaluation instants)"]["max_gain_deviation_from_1"])}); at the drive's samples,
-which the 76.7 us delay places between evaluation instants, the gain stays within
-{_fmt(cmd["PTC (samples)"]["max_gain_deviation_from_1"])} of 1. ZPETC's gain falls to
-{cmd["ZPETC"]["gain_at_nyquist"]:.3f} at the Nyquist frequency, with zero phase
+{_fmt(cmd.ptc_evaluation.max_gain_deviation)}); at the drive's samples,
+which the {_us(hdd.TOTAL_DELAY)} delay places between evaluation instants, the gain stays within
+{_fmt(cmd.ptc_samples.max_gain_deviation)} of 1. ZPETC's gain falls to
+{cmd.zpetc.gain_at_nyquist:.3f} at the Nyquist frequency, with zero phase
 (Fig. 9 of the paper).</li>
-<li><b>Seek time, condition A (1 trk):</b> PTC {A["PTC"]["mean_Ts"]:.2f} T_s, ZPETC
-{A["ZPETC"]["mean_Ts"]:.2f} T_s at the samples ({verdict("A", "mean_Ts")}); on the continuous
-response {A["PTC"]["fine_mean_Ts"]:.2f} vs {A["ZPETC"]["fine_mean_Ts"]:.2f} T_s
-({verdict("A", "fine_mean_Ts")}). Paper (experiment): 3.17 vs 3.77 T_s.</li>
-<li><b>Seek time, condition B (6 trk):</b> PTC {B["PTC"]["mean_Ts"]:.2f} T_s, ZPETC
-{B["ZPETC"]["mean_Ts"]:.2f} T_s at the samples ({verdict("B", "mean_Ts")}); continuous
-{B["PTC"]["fine_mean_Ts"]:.2f} vs {B["ZPETC"]["fine_mean_Ts"]:.2f} T_s
-({verdict("B", "fine_mean_Ts")}). Paper: 8.66 vs 9.57 T_s.</li>
-<li><b>Beyond the paper: PTC on the resonant model.</b> Designed on the 4th-order plant with the
-assumed mode (exact stable inversion; N = 4 as the drive allows, so M = 1), PTC takes
-{A[RESONANT]["mean_Ts"]:.2f} /
-{B[RESONANT]["mean_Ts"]:.2f} T_s at the samples for A / B (continuous
-{A[RESONANT]["fine_mean_Ts"]:.2f} / {B[RESONANT]["fine_mean_Ts"]:.2f}): the ringing that decides
-condition B is gone, and the seek time is essentially that of the trajectory itself
-(y* enters the band after {traj_settle["A"]:.2f} / {traj_settle["B"]:.2f} T_s).</li>
-<li><b>Conventional settling control</b> (approximation): {A["Conventional"]["mean_Ts"]:.2f} T_s
-for A and {B["Conventional"]["mean_Ts"]:.2f} T_s for B at the samples; paper 4.14 and 14.0 T_s.</li>
+{seek_item("A", "on the continuous response")}
+{seek_item("B", "continuous")}
+<li><b>Beyond the paper: PTC on the resonant model.</b> Designed on the
+{_resonant_order(rep)} model with the assumed mode (exact stable inversion; N = {res.N} as the
+drive allows, so M = {res.M}), PTC takes {A[RESONANT].mean_Ts:.2f} / {B[RESONANT].mean_Ts:.2f} T_s
+at the samples for A / B (continuous {A[RESONANT].fine_mean_Ts:.2f} /
+{B[RESONANT].fine_mean_Ts:.2f}): the ringing that decides condition B is gone, and the seek time
+is essentially that of the trajectory itself
+(y* enters the band after {fd.trajectory_settling_Ts["A"]:.2f} /
+{fd.trajectory_settling_Ts["B"]:.2f} T_s).</li>
+<li><b>Conventional settling control</b> (approximation): {A["Conventional"].mean_Ts:.2f} T_s
+for A and {B["Conventional"].mean_Ts:.2f} T_s for B at the samples; paper
+{_paper_Ts("A", "Conventional"):.3g} and {_paper_Ts("B", "Conventional"):.3g} T_s.</li>
 <li><b>Following mode:</b> with model (A) the multirate controllers leave
-{_fmt(fol["A, N=2"]["evaluation_instants"])} (N = 2) and
-{_fmt(fol["A, N=4"]["evaluation_instants"])} (N = 4) trk of steady-state error at their
-evaluation instants for 1 trk of 120 Hz runout, and at most
-{_fmt(fol["A, N=2"]["between"])} / {_fmt(fol["A, N=4"]["between"])} trk anywhere in the frame; the
-single-rate DOB is exact at the samples ({_fmt(fol["A, single-rate"]["samples"])} trk) but reaches
-{_fmt(fol["A, single-rate"]["between"])} trk between them (Fig. 11 of the paper).</li>
-</ul>
+{_fmt(a2.evaluation_error)} (N = {a2.inputs}) and {_fmt(a4.evaluation_error)} (N = {a4.inputs})
+trk of steady-state error at their evaluation instants for {hdd.RRO_AMPLITUDE:g} trk of
+{hdd.RRO_HZ:g} Hz runout, and at most {_fmt(a2.max_error)} / {_fmt(a4.max_error)} trk anywhere
+in the frame; the single-rate DOB is exact at the samples ({_fmt(a1.sampled_error)} trk) but
+reaches {_fmt(a1.max_error)} trk between them (Fig. 11 of the paper).</li>
+</ul>"""
 
-<h2>Table 3: average seek time</h2>
-<p>Seek time (NOTES.md): from the start of the seek until the remaining distance is below 0.4 um
+
+def _table3_section(rep: Reproduction) -> str:
+    cfg, nf = rep.config, rep.nominal_seeks
+    poles = ", ".join(f"{m:.3f}" for m in rep.findings.cancelled_pole_magnitudes)
+
+    def noise_free(cond: str) -> str:
+        return ", ZPETC ".join(
+            f"{nf[cond][m].sampled_Ts:.0f} / {nf[cond][m].fine_Ts:.2f}" for m in ("PTC", "ZPETC")
+        )
+
+    band_um = hdd.SEEK_TOLERANCE * hdd.TRACK_PITCH * 1e6
+    return f"""<h2>Table 3: average seek time</h2>
+<p>Seek time, as defined in the project's conventions ({_CONVENTIONS_DOC} in the repository):
+from the start of the seek until the remaining distance is below {band_um:g} um
 ({hdd.SEEK_TOLERANCE:.4f} trk) and stays there. "Mean" is measured on the sampled output (what the
 drive sees, as in the experiment); "continuous" on the exact fine-grid response
 ({cfg.points_per_frame} points per sample period).</p>
 {_html_table(_HEADER, _rows(rep))}
 <p>Noise-free seek on the nominal-parameter actual plant, sampled / continuous [T_s]:
-A: PTC {nf["A"]["PTC"]["sampled_Ts"]:.0f} / {nf["A"]["PTC"]["fine_Ts"]:.2f}, ZPETC
-{nf["A"]["ZPETC"]["sampled_Ts"]:.0f} / {nf["A"]["ZPETC"]["fine_Ts"]:.2f};
-B: PTC {nf["B"]["PTC"]["sampled_Ts"]:.0f} / {nf["B"]["PTC"]["fine_Ts"]:.2f}, ZPETC
-{nf["B"]["ZPETC"]["sampled_Ts"]:.0f} / {nf["B"]["ZPETC"]["fine_Ts"]:.2f}.
+A: PTC {noise_free("A")}; B: PTC {noise_free("B")}.
 "Conventional" is an approximation of the paper's mode-switching settling control
 (Yamaguchi, Numasato &amp; Hirai, 1998): the same feedback from the start of the seek, with no
-feedforward, and initial value compensation that cancels its {len(rep.settling.cancelled_poles)}
-slowest closed-loop modes (poles {cancelled});
-the original also has a seeking-mode controller and an optimized switching point, which matter
-most for short seeks (see <code>multirate.settling</code>).</p>
+feedforward, and initial value compensation that cancels its
+{len(rep.findings.cancelled_pole_magnitudes)} slowest closed-loop modes (poles of magnitude
+{poles}); the original also has a seeking-mode controller and an optimized switching point, which
+matter most for short seeks (see <code>multirate.designs.settling</code>).</p>"""
 
-<h2>Fig. 8: 1-track seek</h2>
+
+def _fig8_section(rep: Reproduction) -> str:
+    err = rep.findings.peak_seek_error
+    return f"""<h2>Fig. 8: {hdd.CONDITIONS["A"].amplitude:g}-track seek</h2>
 <img src="fig8.png" alt="Fig. 8">
 <p>Paper: ZPETC shows a large tracking error from the unstable zero, PTC almost none, and PTC's
 multirate input is smooth. Here: on the nominal model PTC's error is
 {_fmt(rep.ptc_tracking_error)} trk at the evaluation instants; on the actual plant (panel b)
-the peak error during the seek is
-{seek_err["PTC"]:.3f} trk with PTC and {seek_err["ZPETC"]:.3f} trk with ZPETC, and both ring at
-the assumed resonance afterwards. Panel (d) replaces the experiment with the simulated
-distribution of the continuous seek time.</p>
+the peak error during the seek is {err["PTC"]:.3f} trk with PTC and {err["ZPETC"]:.3f} trk with
+ZPETC, and both ring at the assumed resonance afterwards. Panel (d) replaces the experiment with
+the simulated distribution of the continuous seek time.</p>"""
 
-<h2>Fig. 9: command response</h2>
+
+def _fig9_section(rep: Reproduction) -> str:
+    cmd = rep.command
+    return f"""<h2>Fig. 9: command response</h2>
 <img src="fig9.png" alt="Fig. 9">
 <p>Paper: PTC's gain is 1 at all frequencies, ZPETC's decreases at high frequency. Here: PTC's
-gain stays within {_fmt(cmd["PTC (samples)"]["max_gain_deviation_from_1"])} of 1 at the samples
-(phase below {cmd["PTC (samples)"]["max_abs_phase_deg"]:.2f} deg) and is 1 to
-{_fmt(cmd["PTC (evaluation instants)"]["max_gain_deviation_from_1"])} at the evaluation instants;
-ZPETC's falls to {cmd["ZPETC"]["gain_at_nyquist"]:.3f} at the Nyquist frequency with
-{cmd["ZPETC"]["max_abs_phase_deg"]:.1e} deg of phase.</p>
+gain stays within {_fmt(cmd.ptc_samples.max_gain_deviation)} of 1 at the samples
+(phase below {cmd.ptc_samples.max_abs_phase_deg:.2f} deg) and is 1 to
+{_fmt(cmd.ptc_evaluation.max_gain_deviation)} at the evaluation instants;
+ZPETC's falls to {cmd.zpetc.gain_at_nyquist:.3f} at the Nyquist frequency with
+{cmd.zpetc.max_abs_phase_deg:.1e} deg of phase.</p>"""
 
-<h2>Fig. 11: following mode</h2>
+
+_FOLLOWING_HEADER = [
+    "controller",
+    "at evaluation instants [trk]",
+    "at samples [trk]",
+    "max over the frame [trk]",
+    "crossover [Hz]",
+    "PM [deg]",
+    "GM [dB]",
+    "stable with resonance",
+]
+
+
+def _fig11_section(rep: Reproduction) -> str:
+    rows = [
+        [
+            case.label,
+            _fmt(case.evaluation_error),
+            _fmt(case.sampled_error),
+            _fmt(case.max_error),
+            f"{case.margins_nominal.crossover_hz:.0f}",
+            f"{case.margins_nominal.phase_margin_deg:.1f}",
+            f"{case.margins_nominal.gain_margin_db:.1f}",
+            "yes" if case.margins_actual.stable else "NO",
+        ]
+        for case in rep.following
+    ]
+    return f"""<h2>Fig. 11: following mode</h2>
 <img src="fig11.png" alt="Fig. 11">
 <p>Paper: the controllers contain the internal model of (37); the errors of the (A) controllers
 vanish at the sampling points in steady state, the multirate ones at every 2 T_s / N, and their
-inter-sample errors are much smaller than the single-rate one's. Here, for 1 trk of 120 Hz runout
-on the nominal plant (steady state, exact phasor solution):</p>
-{_html_table(fol_header, fol_rows)}
-<p class="note">With the drive's 76.7 us delay the multirate controllers' zeros of the error sit at
-the evaluation instants t_i + tau + nu_k T_s, not at the samples t_i (NOTES.md convention), so
-their error at the samples is small but not zero; without delay it is zero there as well (tested).
-All controllers use the default poles of <code>design_pdr</code>, chosen for an open-loop crossover
-near the paper's 500 Hz.</p>
+inter-sample errors are much smaller than the single-rate one's. Here, for
+{hdd.RRO_AMPLITUDE:g} trk of {hdd.RRO_HZ:g} Hz runout on the nominal plant (steady state, exact
+phasor solution):</p>
+{_html_table(_FOLLOWING_HEADER, rows)}
+<p class="note">With the drive's {_us(hdd.TOTAL_DELAY)} delay the multirate controllers' zeros of
+the error sit at the evaluation instants t_i + tau + nu_k T_s, not at the samples t_i (the
+evaluation-instant convention, {_CONVENTIONS_DOC}), so their error at the samples is small but not
+zero; without delay it is zero there as well (tested). All controllers use the default poles of
+<code>design_pdr</code>, chosen for an open-loop crossover near the paper's
+{hdd.PAPER_FOLLOWING_CROSSOVER_HZ:g} Hz.</p>"""
 
-<h2>Sensitivity to the assumed resonance</h2>
-<p>The paper gives only "first mechanical resonance around 2.7 kHz". Mean seek time [T_s],
-sampled / continuous, {rep.sensitivity[0]["seeks"] if rep.sensitivity else 0} seeks per entry,
-changing one parameter at a time from f = {cfg.resonance["resonance_hz"]:g} Hz,
-zeta = {cfg.resonance["zeta"]:g}, kappa = {cfg.resonance["kappa"]:g}:</p>
-{_html_table(sens_header, sens_rows)}
 
-<h2>Where and why the simulation differs from the paper</h2>
+def _sensitivity_section(rep: Reproduction) -> str:
+    res = rep.config.resonance
+
+    def entry(s: SeekStats) -> str:
+        return f"{s.mean_Ts:.2f} / {s.fine_mean_Ts:.2f}"
+
+    rows = [
+        [", ".join(f"{k} = {v:g}" for k, v in row.change.items()) or "as assumed"]
+        + [entry(row.stats[cond][m]) for cond in hdd.CONDITIONS for m in ("PTC", "ZPETC")]
+        for row in rep.sensitivity
+    ]
+    header = ["resonance"] + [f"{c}: {m}" for c in hdd.CONDITIONS for m in ("PTC", "ZPETC")]
+    seeks = rep.sensitivity[0].seeks if rep.sensitivity else 0
+    return f"""<h2>Sensitivity to the assumed resonance</h2>
+<p>The paper gives only "first mechanical resonance around {hdd.PAPER_RESONANCE_HZ / 1e3:g} kHz".
+Mean seek time [T_s], sampled / continuous, {seeks} seeks per entry, changing one parameter at a
+time from f = {res["resonance_hz"]:g} Hz, zeta = {res["zeta"]:g}, kappa = {res["kappa"]:g}:</p>
+{_html_table(header, rows)}"""
+
+
+def _differences_section(rep: Reproduction) -> str:
+    cfg, fd = rep.config, rep.findings
+    A = rep.table3["A"]
+    no_res = ""
+    if fd.no_resonance is not None:
+        no_res = (
+            "Without the resonance (kappa = 0, sensitivity table), on the continuous response "
+            f"{_faster(fd.no_resonance['A'])} in condition A and "
+            f"{_faster(fd.no_resonance['B'])} in condition B."
+        )
+    quantized = " and ".join(
+        f"{_pct(q.fraction)} of the {q.method} seeks take {q.samples} samples"
+        for q in fd.quantization
+    )
+    zeros = ", ".join(f"{z:.2f}" for z in fd.zpetc_zeros_kept) or "none"
+    fb = rep.feedback
+    return f"""<h2>Where and why the simulation differs from the paper</h2>
 <ul>
-<li><b>Simulation, not experiment.</b> The paper's Table 3 averages 2000 seeks on a real drive; here
-a Monte Carlo over drives varies the gain ({cfg.variation.gain:.0%}), the resonance frequency
-({cfg.variation.resonance_hz:.0%}) and damping ({cfg.variation.zeta:.0%}) with
-{cfg.noise:g} trk of measurement noise. Unmodelled effects of the real drive (higher modes, the
-notch filter's exact phase, current-loop dynamics, quantization, the seek controller's details)
-are absent.</li>
+<li><b>Simulation, not experiment.</b> The paper's Table 3 averages {hdd.PAPER_SEEKS} seeks on a
+real drive; here a Monte Carlo over drives varies the gain ({cfg.variation.gain:.0%}), the
+resonance frequency ({cfg.variation.resonance_hz:.0%}) and damping ({cfg.variation.zeta:.0%})
+with {cfg.noise:g} trk of measurement noise. Unmodelled effects of the real drive (higher modes,
+the notch filter's exact phase, current-loop dynamics, quantization, the seek controller's
+details) are absent.</li>
 <li><b>The assumed resonance shapes the end of the seek.</b> Both feedforwards are designed on the
 rigid-body model and excite the assumed {cfg.resonance["resonance_hz"]:g} Hz mode; after the
-1-trk seek (t &gt; {RING_FROM_TS:g} T_s) the error still rings with a peak of
-{ring["PTC"]:.3f} trk with PTC and {ring["ZPETC"]:.3f} trk with ZPETC, against a band of
-{hdd.SEEK_TOLERANCE:.3f} trk, so whether a seek counts as settled at a given sample is close to
-a threshold. {no_res_sentence}</li>
-<li><b>Seek time on the samples is quantized to T_s.</b> Averages such as the paper's 3.17 T_s mix
-3- and 4-sample seeks. Here {quant_sentence}</li>
-<li><b>Seek start.</b> The seek time counts from t = 0, the start of y* (NOTES.md). ZPETC's
-zero-phase output moves before that: in the noise-free condition-A seek it has covered
-{early["ZPETC"]:.1%} of the distance at t = 0 (PTC {early["PTC"]:.1%}), which is part of why it
-can enter the band as early as y* or earlier.</li>
-<li><b>ZPETC.</b> It is designed on the exact delayed model (the delay's zero at
-{zeros_kept} is kept uncancelled), which the simulated plant matches apart from the resonance:
-{A["ZPETC"]["mean_Ts"]:.2f} T_s for condition A against 3.77 T_s in the experiment.</li>
+{hdd.CONDITIONS["A"].amplitude:g}-trk seek (t &gt; {RING_FROM_TS:g} T_s) the error still rings
+with a peak of {fd.ringing["PTC"]:.3f} trk with PTC and {fd.ringing["ZPETC"]:.3f} trk with ZPETC,
+against a band of {hdd.SEEK_TOLERANCE:.3f} trk, so whether a seek counts as settled at a given
+sample is close to a threshold. {no_res}</li>
+<li><b>Seek time on the samples is quantized to T_s.</b> Averages such as the paper's
+{_paper_Ts("A", "PTC"):.3g} T_s mix seeks of different whole numbers of samples. Here for
+condition A {quantized}; on the samples {_faster(fd.sampled["A"])}, on the continuous response
+{_faster(fd.continuous["A"])}.</li>
+<li><b>Seek start.</b> The seek time counts from t = 0, the start of y* ({_CONVENTIONS_DOC}).
+ZPETC's zero-phase output moves before that: in the noise-free condition-A seek it has covered
+{_pct(fd.early_motion["ZPETC"])} of the distance at t = 0 (PTC {_pct(fd.early_motion["PTC"])}),
+which is part of why it can enter the band as early as y* or earlier.</li>
+<li><b>ZPETC.</b> It is designed on the exact delayed model (the delay's zero at {zeros} is kept
+uncancelled), which the simulated plant matches apart from the resonance:
+{A["ZPETC"].mean_Ts:.2f} T_s for condition A against {_paper_Ts("A", "ZPETC"):.3g} T_s in the
+experiment.</li>
 <li><b>Feedback.</b> The paper does not give its PI-lead; here it is tuned on the delayed model to a
-{rep.feedback.crossover_hz:.0f} Hz crossover with {rep.feedback.phase_margin_deg:.1f} deg phase
-margin and {rep.feedback.gain_margin_db:.1f} dB gain margin, the same for both methods.</li>
-</ul>
+{fb.crossover_hz:.0f} Hz crossover with {fb.phase_margin_deg:.1f} deg phase margin and
+{fb.gain_margin_db:.1f} dB gain margin, the same for both methods.</li>
+</ul>"""
 
-<h2>Settings</h2>
+
+def _settings_section(rep: Reproduction) -> str:
+    L = rep.ptc.lifted
+    return f"""<h2>Settings</h2>
 <p>Plant (Table 1): K = {hdd.GAIN:.5g} trk/(V s^2), T_s = {hdd.SAMPLING_PERIOD * 1e6:.2f} us,
-T_d = {hdd.TOTAL_DELAY * 1e6:.1f} us. PTC: N = 4, M = 2, uniform timing, evaluation instants
+T_d = {_us(hdd.TOTAL_DELAY)}. PTC: N = {L.N}, M = {L.M}, uniform timing, evaluation instants
 t_i + T_d + nu_k T_s. ZPETC: single-rate at T_s on the exact delayed ZOH model.
-Trajectory: eq. (36), Table 2. The full numbers of this run are in <code>results.json</code>.</p>
+Trajectory: eq. (36), Table 2. The timing, delay, evaluation-instant, trajectory and seek-time
+conventions are stated in {_CONVENTIONS_DOC} in the repository.
+The full numbers of this run are in <code>results.json</code>.</p>"""
+
+
+_CSS = (
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
+    "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;"
+    "text-align:right}th{background:#eee}td:first-child,td:nth-child(2){text-align:left}"
+    "img{max-width:100%;border:1px solid #ddd}.note{background:#fff8e0;padding:.6em 1em}"
+)
+
+
+def _report_html(rep: Reproduction) -> str:
+    cfg = rep.config
+    sections = (
+        _summary,
+        _table3_section,
+        _fig8_section,
+        _fig9_section,
+        _fig11_section,
+        _sensitivity_section,
+        _differences_section,
+        _settings_section,
+    )
+    body = "\n\n".join(section(rep) for section in sections)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>multirate: reproduction of Fujimoto &amp; Hori (2002), section 3</title>
+<style>{_CSS}</style></head><body>
+<h1>Reproduction of the HDD study (Fujimoto &amp; Hori, 2002, section 3)</h1>
+<p>multirate {html.escape(__version__)}, Python {html.escape(platform.python_version())}.
+{cfg.seeks} Monte Carlo seeks per method and condition, seed {cfg.seed}. All numbers on this
+page are computed by this run; the paper's are quoted beside them.</p>
+
+{body}
 </body></html>
 """
 
 
+# ---------------------------------------------------------------------- files
 def write_outputs(rep: Reproduction, folder: str | Path) -> list[Path]:
-    """Write every output file of the reproduction into ``folder`` (which must exist)."""
+    """Write every output file of the reproduction into ``folder``.
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The computed study.
+    folder : str or Path
+        An existing folder; files of the same names in it are overwritten.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order of :data:`OUTPUT_FILES`.
+    """
+    import matplotlib.pyplot as plt
+
     from .plotting import figure8, figure9, figure11
 
     out = Path(folder)
-    t3 = table3_dict(rep)
-    (out / "table3.json").write_text(json.dumps(_jsonable(t3), indent=2) + "\n")
+    (out / "table3.json").write_text(json.dumps(_jsonable(table3_dict(rep)), indent=2) + "\n")
     with open(out / "table3.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(_HEADER)
@@ -450,13 +559,10 @@ def write_outputs(rep: Reproduction, folder: str | Path) -> list[Path]:
         "# Table 3: average seek time (simulation vs the paper's experiment)\n\n"
         + _markdown_table(_HEADER, _rows(rep))
     )
-    import matplotlib.pyplot as plt
-
     for name, fn in (("fig8.png", figure8), ("fig9.png", figure9), ("fig11.png", figure11)):
         fig = fn(rep)
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
-    res = _results(rep)
-    (out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
-    (out / "report.html").write_text(_report_html(rep, res))
+    (out / "results.json").write_text(json.dumps(_results(rep), indent=2) + "\n")
+    (out / "report.html").write_text(_report_html(rep))
     return [out / f for f in OUTPUT_FILES]

@@ -1,7 +1,9 @@
 """The paper's HDD study (section 3), computed: seeks (Table 3, Figs. 8-9) and following (Fig. 11).
 
-Everything here is computation; :mod:`multirate.plotting` draws the figures and
-:mod:`multirate.report` writes the files. Assumptions (documented in the report):
+Everything here is computation, returned as typed, frozen results
+(:class:`Reproduction` and the classes it holds); :mod:`multirate.hdd.plotting` draws the
+figures and :mod:`multirate.hdd.report` writes the files, both only reading these
+results. Assumptions (documented in the report):
 
 * design model ``K e^{-s T_d} / s^2``; simulation ("actual") plant with the 2.7 kHz
   resonance documented in :mod:`multirate.hdd.drive`, varied from drive to drive
@@ -10,38 +12,93 @@ Everything here is computation; :mod:`multirate.plotting` draws the figures and
 * the same single-rate PI-lead feedback for PTC and ZPETC, tuned on the nominal
   delayed plant to ``feedback_crossover_hz`` and ``feedback_phase_margin_deg``; the
   "conventional" settling control switches into the same feedback at the start of the
-  seek with initial value compensation (:mod:`multirate.settling`);
-* seek time as documented in the conventions, on the fine grid and on the samples.
+  seek with initial value compensation (:mod:`multirate.designs.settling`);
+* seek time as stated in the project's conventions (``docs/conventions.md``), on the fine
+  grid and on the samples.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
+import control
 import numpy as np
 from numpy.typing import NDArray
 
 from .._validation import check_integer, check_scalar
-from ..analysis.loops import loop_margins, loop_response, sinusoidal_steady_state
+from ..analysis.loops import (
+    LoopMargins,
+    LoopResponse,
+    SteadyStateProfile,
+    loop_margins,
+    loop_response,
+    sinusoidal_steady_state,
+)
 from ..designs.dob import design_single_rate_dob
+from ..designs.feedforward import Feedforward
 from ..designs.inversion import desired_state
 from ..designs.pdr import design_pdr
 from ..designs.pilead import PILeadController, design_pi_lead
 from ..designs.ptc import PerfectTrackingController, design_ptc
 from ..designs.settling import SettlingController, design_settling_control
 from ..designs.zpetc import ZeroPhaseController, design_zpetc
+from ..models.plant import Plant
+from ..models.timing import FrameTiming
 from ..signals.exogenous import sinusoid
-from ..simulation.metrics import seek_time
+from ..simulation.metrics import seek_time, settling_time
 from ..simulation.response import open_loop_response
 from ..simulation.results import SimulationResult
 from ..simulation.simulate import Disturbances, simulate
 from . import drive as hdd
 
-__all__ = ["ReproduceConfig", "Reproduction", "SeekStats", "reproduce", "seek_table"]
+__all__ = [
+    "METHODS",
+    "RESONANT",
+    "RING_FROM_TS",
+    "SENSITIVITY_SETTINGS",
+    "TIE_TS",
+    "CommandCurve",
+    "CommandResponse",
+    "Comparison",
+    "Findings",
+    "FollowingCase",
+    "NominalSeek",
+    "QuantizedSeeks",
+    "ReproduceConfig",
+    "Reproduction",
+    "SeekStats",
+    "SensitivityRow",
+    "progress_total",
+    "reproduce",
+    "seek_table",
+]
 
 Progress = Callable[[int], None]
+
+#: Name of the study's extra method: PTC designed on the resonant 4th-order model.
+RESONANT = "PTC, resonance model"
+#: The seek methods of Table 3, in the order of the tables.
+METHODS = ("PTC", "ZPETC", "Conventional", RESONANT)
+#: "After the seek": later than this many ``T_s`` from its start (ringing of Fig. 8).
+RING_FROM_TS = 6.0
+#: Two mean seek times closer than this (in ``T_s``) count as a tie.
+TIE_TS = 0.005
+#: Resonance changes of the sensitivity table, one parameter at a time.
+SENSITIVITY_SETTINGS: tuple[dict[str, float], ...] = (
+    {},
+    {"resonance_hz": 2400.0},
+    {"resonance_hz": 3000.0},
+    {"zeta": 0.02},
+    {"zeta": 0.10},
+    {"kappa": -0.1},
+    {"kappa": -0.5},
+    {"kappa": 0.0},
+)
+# fine-grid points per T_s on which the trajectory's own settling is measured
+_TRAJECTORY_POINTS_PER_TS = 200
+# fine-grid points per frame of the following-mode profiles and transients
+_FOLLOWING_POINTS_PER_FRAME = 40
 
 
 @dataclass(frozen=True)
@@ -64,15 +121,15 @@ class ReproduceConfig:
     points_per_frame : int
         Fine-grid points per frame, the same for both methods.
     sensitivity_seeks : int
-        Seeks per setting of the resonance-sensitivity table.
+        Seeks per setting of the resonance-sensitivity table (at most ``seeks``).
+    batch : int
+        Seeks simulated at once (bounds memory; one progress step each).
     resonance : dict
         The actual plant's first mode (``resonance_hz``, ``zeta``, ``kappa``); default
         :data:`multirate.hdd.RESONANCE`. The sensitivity table varies it.
-    batch : int
-        Seeks simulated at once (bounds memory; one progress step each).
     """
 
-    seeks: int = 2000
+    seeks: int = hdd.PAPER_SEEKS
     seed: int = 0
     noise: float = 0.01
     variation: hdd.PlantVariation = field(default_factory=hdd.PlantVariation)
@@ -100,9 +157,23 @@ class ReproduceConfig:
         check_integer("batch", self.batch, minimum=1)
 
 
+# ---------------------------------------------------------------------- result types
 @dataclass(frozen=True)
 class SeekStats:
-    """Seek-time statistics of one method and condition (seconds and ``T_s``)."""
+    """Seek-time statistics of one method and condition (seconds and ``T_s``).
+
+    Attributes
+    ----------
+    mean_ms, mean_Ts, std_Ts : float
+        Of the seek time on the sampled output (what the drive sees), over the seeks
+        that settled.
+    fine_mean_ms, fine_mean_Ts, fine_std_Ts : float
+        The same on the continuous (fine-grid) response.
+    settled : float
+        Fraction of seeks that settled within the simulated window.
+    samples_Ts, fine_samples_Ts : ndarray
+        Per-seek sampled and continuous seek times (``nan`` if not settled).
+    """
 
     mean_ms: float
     mean_Ts: float
@@ -110,12 +181,18 @@ class SeekStats:
     fine_mean_ms: float
     fine_mean_Ts: float
     fine_std_Ts: float
-    settled: float  # fraction of seeks that settled within the simulated window
-    samples_Ts: NDArray[np.float64] = field(repr=False)  # per-seek sampled seek times
-    fine_samples_Ts: NDArray[np.float64] = field(repr=False)  # per-seek continuous ones
+    settled: float
+    samples_Ts: NDArray[np.float64] = field(repr=False)
+    fine_samples_Ts: NDArray[np.float64] = field(repr=False)
 
     def as_dict(self) -> dict[str, float]:
-        """The numbers, for JSON."""
+        """The numbers, for JSON.
+
+        Returns
+        -------
+        dict
+            The scalar statistics; ``settled`` is named ``settled_fraction``.
+        """
         return {
             "mean_ms": self.mean_ms,
             "mean_Ts": self.mean_Ts,
@@ -128,46 +205,370 @@ class SeekStats:
 
 
 @dataclass(frozen=True)
+class NominalSeek:
+    """Noise-free seek time on the nominal-parameter actual plant.
+
+    Attributes
+    ----------
+    sampled_Ts : float
+        On the sampled output, in ``T_s``.
+    fine_Ts : float
+        On the continuous response, in ``T_s``.
+    """
+
+    sampled_Ts: float
+    fine_Ts: float
+
+
+@dataclass(frozen=True, eq=False)
+class CommandCurve:
+    """One command response ``y / y*`` of Fig. 9 and its summary.
+
+    Attributes
+    ----------
+    name : str
+        ``"PTC (samples)"``, ``"PTC (evaluation instants)"`` or ``"ZPETC"``.
+    response : ndarray, complex
+        ``y / y*`` at :attr:`CommandResponse.freq_hz`.
+    max_gain_deviation : float
+        ``max |(|y / y*| - 1)|``.
+    max_abs_phase_deg : float
+        Largest ``|arg(y / y*)|`` (deg).
+    gain_at_nyquist : float
+        ``|y / y*|`` at the last (Nyquist) frequency.
+    """
+
+    name: str
+    response: NDArray[np.complex128]
+    max_gain_deviation: float
+    max_abs_phase_deg: float
+    gain_at_nyquist: float
+
+
+@dataclass(frozen=True, eq=False)
+class CommandResponse:
+    """Fig. 9: command responses of PTC and ZPETC on the nominal plant.
+
+    Attributes
+    ----------
+    freq_hz : ndarray
+        Frequencies up to the Nyquist frequency (Hz).
+    ptc_samples : CommandCurve
+        PTC at the drive's samples.
+    ptc_evaluation : CommandCurve
+        PTC at its evaluation instants (identically 1).
+    zpetc : CommandCurve
+    """
+
+    freq_hz: NDArray[np.float64]
+    ptc_samples: CommandCurve
+    ptc_evaluation: CommandCurve
+    zpetc: CommandCurve
+
+    @property
+    def curves(self) -> tuple[CommandCurve, CommandCurve, CommandCurve]:
+        """The three curves, in the order of the figure."""
+        return (self.ptc_samples, self.ptc_evaluation, self.zpetc)
+
+
+@dataclass(frozen=True, eq=False)
+class FollowingCase:
+    """One following-mode controller of Fig. 11 and its analysis on the nominal plant.
+
+    Attributes
+    ----------
+    model : str
+        Disturbance model of eq. (37): ``"A"`` (step + runout) or ``"B"`` (step).
+    kind : str
+        ``"N=2"`` or ``"N=4"`` (multirate perfect disturbance rejection) or
+        ``"single-rate"`` (the single-rate DOB).
+    timing : FrameTiming
+    feedback : control.StateSpace
+        The controller, in the paper's sign.
+    loop : LoopResponse
+        S and T at the plant output (Fig. 11a).
+    margins_nominal, margins_actual : LoopMargins
+        On the nominal plant and on the actual plant with the resonance.
+    steady : SteadyStateProfile
+        Steady-state error across the frame under the runout.
+    at_evaluation : SteadyStateProfile
+        The same at the evaluation instants (at the samples for single-rate).
+    transient : SimulationResult or None
+        Error from ``t = 0`` under the runout (model A only).
+    evaluation_error : float
+        Largest steady-state ``|error|`` at the evaluation instants (trk).
+    sampled_error : float
+        Steady-state ``|error|`` at the samples (trk).
+    max_error : float
+        Largest steady-state ``|error|`` anywhere in the frame (trk).
+    """
+
+    model: str
+    kind: str
+    timing: FrameTiming
+    feedback: control.StateSpace
+    loop: LoopResponse
+    margins_nominal: LoopMargins
+    margins_actual: LoopMargins
+    steady: SteadyStateProfile
+    at_evaluation: SteadyStateProfile
+    transient: SimulationResult | None
+    evaluation_error: float
+    sampled_error: float
+    max_error: float
+
+    @property
+    def inputs(self) -> int:
+        """Input multiplicity ``N`` of the controller."""
+        return self.timing.N
+
+    @property
+    def label(self) -> str:
+        """``"<model>, <kind>"``, e.g. ``"A, N=2"``: a display name, never parsed."""
+        return f"{self.model}, {self.kind}"
+
+
+@dataclass(frozen=True)
+class SensitivityRow:
+    """One row of the resonance-sensitivity table.
+
+    Attributes
+    ----------
+    change : dict
+        The resonance parameters changed from the configured ones (empty: as assumed).
+    resonance : dict
+        The full resonance of this row (``resonance_hz``, ``zeta``, ``kappa``).
+    seeks : int
+        Monte Carlo seeks per entry.
+    stats : dict
+        ``stats[condition][method]`` for conditions ``"A"``, ``"B"`` and methods
+        ``"PTC"``, ``"ZPETC"``.
+    """
+
+    change: dict[str, float]
+    resonance: dict[str, float]
+    seeks: int
+    stats: dict[str, dict[str, SeekStats]]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """PTC against ZPETC on one measure (mean seek time in ``T_s``).
+
+    Attributes
+    ----------
+    ptc, zpetc : float
+    faster : str or None
+        ``"PTC"`` or ``"ZPETC"``; None when they are within :data:`TIE_TS`.
+    """
+
+    ptc: float
+    zpetc: float
+    faster: str | None
+
+    @classmethod
+    def of(cls, ptc: float, zpetc: float) -> Comparison:
+        """Compare two mean seek times.
+
+        Parameters
+        ----------
+        ptc, zpetc : float
+            Mean seek times (``T_s``).
+
+        Returns
+        -------
+        Comparison
+        """
+        if abs(ptc - zpetc) < TIE_TS:
+            return cls(ptc, zpetc, None)
+        return cls(ptc, zpetc, "PTC" if ptc < zpetc else "ZPETC")
+
+
+@dataclass(frozen=True)
+class QuantizedSeeks:
+    """How the sampled seek times of one method fall on whole samples.
+
+    Attributes
+    ----------
+    method : str
+    samples : int
+        The most common seek time, in whole samples.
+    fraction : float
+        Fraction of the settled seeks that take ``samples`` samples.
+    """
+
+    method: str
+    samples: int
+    fraction: float
+
+
+@dataclass(frozen=True)
+class Findings:
+    """The derived numbers the report states, computed from the run.
+
+    Attributes
+    ----------
+    sampled, continuous : dict
+        ``{condition: Comparison}`` of the Table 3 means on the samples and on the
+        continuous response.
+    no_resonance : dict or None
+        ``{condition: Comparison}`` of the continuous means without the resonance
+        (``kappa = 0`` row of the sensitivity table); None if there is no such row.
+    trajectory_settling_Ts : dict
+        ``{condition: T}``: when ``y*`` itself enters the seek band for good (``T_s``),
+        the floor of exact tracking.
+    peak_seek_error : dict
+        ``{method: e}``: peak ``|error|`` (trk) of the noise-free condition-A seek.
+    ringing : dict
+        ``{method: e}``: the same after :data:`RING_FROM_TS`.
+    early_motion : dict
+        ``{method: fraction}``: the distance covered at ``t = 0`` in that seek.
+    quantization : tuple of QuantizedSeeks
+        Condition A, PTC and ZPETC.
+    cancelled_pole_magnitudes : tuple of float
+        ``|p|`` of the closed-loop poles the settling control's IVC cancels.
+    zpetc_zeros_kept : tuple of float
+        Real parts of the zeros ZPETC leaves uncancelled.
+    """
+
+    sampled: dict[str, Comparison]
+    continuous: dict[str, Comparison]
+    no_resonance: dict[str, Comparison] | None
+    trajectory_settling_Ts: dict[str, float]
+    peak_seek_error: dict[str, float]
+    ringing: dict[str, float]
+    early_motion: dict[str, float]
+    quantization: tuple[QuantizedSeeks, ...]
+    cancelled_pole_magnitudes: tuple[float, ...]
+    zpetc_zeros_kept: tuple[float, ...]
+
+
+@dataclass(frozen=True, eq=False)
 class Reproduction:
-    """All numbers and signals of the study (input to the figures and the report)."""
+    """All numbers and signals of the study (input to the figures and the report).
+
+    Attributes
+    ----------
+    config : ReproduceConfig
+    feedback : PILeadController
+        Seeking-mode feedback of PTC and ZPETC.
+    ptc, ptc_resonance : PerfectTrackingController
+        On the rigid-body model (the paper's) and on the resonant model.
+    zpetc : ZeroPhaseController
+    settling : SettlingController
+        The "conventional" settling control.
+    table3 : dict
+        ``table3[condition][method]`` for conditions ``"A"``, ``"B"`` and :data:`METHODS`.
+    nominal_seeks : dict
+        ``nominal_seeks[condition][method]``: noise-free seeks on one plant.
+    example : dict
+        ``{"PTC": ..., "ZPETC": ...}``: noise-free condition-A seek on the actual plant.
+    command : CommandResponse
+    following : tuple of FollowingCase
+        Models A then B; N = 2, N = 4, single-rate each.
+    sensitivity : tuple of SensitivityRow
+        One row per :data:`SENSITIVITY_SETTINGS`.
+    ptc_tracking_error : float
+        Nominal PTC, max ``|x - x*|`` at the evaluation instants (trk).
+    findings : Findings
+    """
 
     config: ReproduceConfig
     feedback: PILeadController
     ptc: PerfectTrackingController
+    ptc_resonance: PerfectTrackingController
     zpetc: ZeroPhaseController
     settling: SettlingController
     table3: dict[str, dict[str, SeekStats]]
-    nominal_seek_Ts: dict[str, dict[str, dict[str, float]]]
-    example: dict[str, SimulationResult]  # condition A, actual plant, no noise
-    command_freq_hz: NDArray[np.float64]
-    command: dict[str, NDArray[np.complex128]]
-    following: dict[str, Any]
-    sensitivity: list[dict[str, Any]]
-    ptc_tracking_error: float  # nominal PTC, max |x - x*| at the evaluation instants
+    nominal_seeks: dict[str, dict[str, NominalSeek]]
+    example: dict[str, SimulationResult]
+    command: CommandResponse
+    following: tuple[FollowingCase, ...]
+    sensitivity: tuple[SensitivityRow, ...]
+    ptc_tracking_error: float
+    findings: Findings
+
+    def following_case(self, model: str, kind: str) -> FollowingCase:
+        """The following-mode case of one disturbance model and controller kind.
+
+        Parameters
+        ----------
+        model : {"A", "B"}
+        kind : {"N=2", "N=4", "single-rate"}
+
+        Returns
+        -------
+        FollowingCase
+        """
+        for case in self.following:
+            if case.model == model and case.kind == kind:
+                return case
+        raise KeyError(f"no following case for model {model!r}, kind {kind!r}")
+
+
+# ---------------------------------------------------------------------- designs
+@dataclass(frozen=True, eq=False)
+class _Designs:
+    feedback: PILeadController
+    ptc: PerfectTrackingController
+    ptc_resonance: PerfectTrackingController
+    zpetc: ZeroPhaseController
+    settling: SettlingController
+    # (method, condition) -> what a seek replays and at which timing
+    seeks: dict[tuple[str, str], tuple[Feedforward, FrameTiming]]
+
+
+def _designs(cfg: ReproduceConfig) -> _Designs:
+    T = hdd.SAMPLING_PERIOD
+    nominal = hdd.nominal_plant()
+    feedback = design_pi_lead(
+        nominal,
+        T,
+        crossover_hz=cfg.feedback_crossover_hz,
+        phase_margin_deg=cfg.feedback_phase_margin_deg,
+    )
+    ptc = design_ptc(nominal, hdd.timing())
+    zp = design_zpetc(nominal, T)
+    settling = design_settling_control(nominal, T, feedback.feedback)
+    # beyond the paper: PTC designed on the 4th-order model with the (nominal) resonance,
+    # by exact stable inversion, within the drive's N = 4 (so M = N / n = 1); without a
+    # resonance the true model is the rigid body (M = 2, the paper's design)
+    model = hdd.actual_plant(**cfg.resonance) if cfg.resonance["kappa"] else hdd.nominal_plant()
+    resonant_timing = hdd.timing(inputs=4, states=4 // model.order)
+    ptc_res = design_ptc(model, resonant_timing)
+    seeks: dict[tuple[str, str], tuple[Feedforward, FrameTiming]] = {}
+    for name, cond in hdd.CONDITIONS.items():
+        traj = cond.trajectory()
+        seeks["PTC", name] = (ptc.feedforward(traj, cfg.seek_frames), hdd.timing())
+        seeks[RESONANT, name] = (ptc_res.feedforward(traj, cfg.seek_frames), resonant_timing)
+        seeks["ZPETC", name] = (zp.feedforward(traj, cfg.seek_frames + 1), hdd.timing(inputs=1))
+        seeks["Conventional", name] = (
+            settling.feedforward(cond.amplitude, cfg.seek_frames),
+            hdd.timing(inputs=1),
+        )
+    return _Designs(feedback, ptc, ptc_res, zp, settling, seeks)
 
 
 # ---------------------------------------------------------------------- seeking
 def _seek_batch(
     method: str,
-    plants: list[Any],
+    plants: list[Plant],
     cond: hdd.SeekCondition,
-    designs: dict[str, Any],
+    designs: _Designs,
     cfg: ReproduceConfig,
     rng: np.random.Generator,
     noise: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    traj = cond.trajectory()
-    ff, timing = designs[(method, cond.name)]
-    fine = cfg.points_per_frame // timing.N
+    ff, timing = designs.seeks[method, cond.name]
     sim = simulate(
         plants,
         timing,
         feedforward=ff,
-        feedback=designs["feedback"].feedback,
-        reference=traj,
+        feedback=designs.feedback.feedback,
+        reference=cond.trajectory(),
         disturbances=Disturbances(noise_std=noise),
         seed=rng,
-        fine=fine,
+        fine=cfg.points_per_frame // timing.N,
     )
     st = seek_time(sim, cond.amplitude, tolerance=hdd.SEEK_TOLERANCE, period=hdd.SAMPLING_PERIOD)
     return np.atleast_1d(st.sampled_s), np.atleast_1d(st.fine_s)
@@ -190,48 +591,12 @@ def _stats(sampled: NDArray[np.float64], fine: NDArray[np.float64]) -> SeekStats
     )
 
 
-def _designs(cfg: ReproduceConfig) -> dict[Any, Any]:
-    T = hdd.SAMPLING_PERIOD
-    nominal = hdd.nominal_plant()
-    feedback = design_pi_lead(
-        nominal,
-        T,
-        crossover_hz=cfg.feedback_crossover_hz,
-        phase_margin_deg=cfg.feedback_phase_margin_deg,
-    )
-    ptc = design_ptc(nominal, hdd.timing())
-    zp = design_zpetc(nominal, T)
-    settling = design_settling_control(nominal, T, feedback.feedback)
-    out: dict[Any, Any] = {"feedback": feedback, "ptc": ptc, "zpetc": zp, "settling": settling}
-    # beyond the paper: PTC designed on the 4th-order model with the (nominal) resonance,
-    # by exact stable inversion, within the drive's N = 4 (so M = N / n = 1); without a
-    # resonance the true model is the rigid body (M = 2, the paper's design)
-    model = hdd.actual_plant(**cfg.resonance) if cfg.resonance["kappa"] else hdd.nominal_plant()
-    resonant_timing = hdd.timing(inputs=4, states=4 // model.order)
-    ptc_res = design_ptc(model, resonant_timing)
-    out["ptc_resonance"] = ptc_res
-    for name, cond in hdd.CONDITIONS.items():
-        traj = cond.trajectory()
-        out[("PTC", name)] = (ptc.feedforward(traj, cfg.seek_frames), hdd.timing())
-        out[(RESONANT, name)] = (ptc_res.feedforward(traj, cfg.seek_frames), resonant_timing)
-        out[("ZPETC", name)] = (zp.feedforward(traj, cfg.seek_frames + 1), hdd.timing(inputs=1))
-        out[("Conventional", name)] = (
-            settling.feedforward(cond.amplitude, cfg.seek_frames),
-            hdd.timing(inputs=1),
-        )
-    return out
-
-
-RESONANT = "PTC, resonance model"
-METHODS = ("PTC", "ZPETC", "Conventional", RESONANT)
-
-
 def _monte_carlo(
-    designs: dict[Any, Any],
+    designs: _Designs,
     cfg: ReproduceConfig,
     seeks: int,
     seed: int,
-    resonance: dict[str, float],
+    resonance: Mapping[str, float],
     progress: Progress | None,
     methods: tuple[str, ...] = METHODS,
 ) -> dict[str, dict[str, SeekStats]]:
@@ -239,7 +604,7 @@ def _monte_carlo(
     for name, cond in hdd.CONDITIONS.items():
         table[name] = {}
         for method in methods:
-            # the same drives and noise realizations for both methods (paired comparison)
+            # the same drives and noise realizations for every method (paired comparison)
             rng_plants = np.random.default_rng([seed, ord(name)])
             rng_noise = np.random.default_rng([seed, ord(name), 7])
             sampled, fine = [], []
@@ -259,136 +624,247 @@ def _monte_carlo(
     return table
 
 
-def _nominal_seeks(designs: dict[Any, Any], cfg: ReproduceConfig, **resonance: float) -> dict:
+def _nominal_seeks(designs: _Designs, cfg: ReproduceConfig) -> dict[str, dict[str, NominalSeek]]:
     """Noise-free seek times on one plant (nominal variation), in T_s."""
-    out: dict[str, dict[str, dict[str, float]]] = {}
-    plant = hdd.actual_plant(**resonance)
+    T = hdd.SAMPLING_PERIOD
+    plant = hdd.actual_plant(**cfg.resonance)
+    out: dict[str, dict[str, NominalSeek]] = {}
     for name, cond in hdd.CONDITIONS.items():
         out[name] = {}
         for method in METHODS:
             s, f = _seek_batch(method, [plant], cond, designs, cfg, np.random.default_rng(0), 0.0)
-            T = hdd.SAMPLING_PERIOD
-            out[name][method] = {"sampled_Ts": float(s[0] / T), "fine_Ts": float(f[0] / T)}
+            out[name][method] = NominalSeek(sampled_Ts=float(s[0] / T), fine_Ts=float(f[0] / T))
     return out
 
 
+def _example_seeks(designs: _Designs, cfg: ReproduceConfig) -> dict[str, SimulationResult]:
+    """Noise-free condition-A seek of PTC and ZPETC on the actual plant (Fig. 8)."""
+    out = {}
+    for method in ("PTC", "ZPETC"):
+        ff, timing = designs.seeks[method, "A"]
+        out[method] = simulate(
+            hdd.actual_plant(**cfg.resonance),
+            timing,
+            feedforward=ff,
+            feedback=designs.feedback.feedback,
+            reference=hdd.CONDITIONS["A"].trajectory(),
+            fine=cfg.points_per_frame // timing.N,
+        )
+    return out
+
+
+def _command_curve(name: str, g: NDArray[np.complex128]) -> CommandCurve:
+    return CommandCurve(
+        name=name,
+        response=g,
+        max_gain_deviation=float(np.max(np.abs(np.abs(g) - 1))),
+        max_abs_phase_deg=float(np.max(np.abs(np.degrees(np.angle(g))))),
+        gain_at_nyquist=float(np.abs(g[-1])),
+    )
+
+
+def _command(designs: _Designs) -> CommandResponse:
+    freq = np.linspace(10.0, 0.5 / hdd.SAMPLING_PERIOD, 300)
+    ptc, zp = designs.ptc, designs.zpetc
+    return CommandResponse(
+        freq_hz=freq,
+        ptc_samples=_command_curve("PTC (samples)", ptc.command_response(freq)),
+        ptc_evaluation=_command_curve(
+            "PTC (evaluation instants)", ptc.command_response(freq, at="evaluation")
+        ),
+        zpetc=_command_curve("ZPETC", zp.command_response(freq)),
+    )
+
+
+def _ptc_tracking_error(ptc: PerfectTrackingController, cfg: ReproduceConfig) -> float:
+    """Nominal PTC, no feedback needed: max |x - x*| at the evaluation instants."""
+    traj = hdd.CONDITIONS["A"].trajectory()
+    ff = ptc.feedforward(traj, cfg.seek_frames)
+    te = ff.t_eval.reshape(-1)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
+    x_star = desired_state(ptc.lifted.plant, traj, te)
+    return float(np.max(np.abs(r.x_fine[:, 0] - x_star[:, 0])))
+
+
 # ---------------------------------------------------------------------- following
-def _following(cfg: ReproduceConfig, progress: Progress | None) -> dict[str, Any]:
+def _following_case(
+    model: str,
+    kind: str,
+    feedback: control.StateSpace,
+    timing: FrameTiming,
+    cfg: ReproduceConfig,
+    freq: NDArray[np.float64],
+) -> FollowingCase:
     T = hdd.SAMPLING_PERIOD
     nominal = hdd.nominal_plant()
-    tau = nominal.delay
-    controllers: dict[str, tuple[Any, Any]] = {}
+    frames = 1200  # 0.17 s: the transient of 120 Hz runout from t = 0 and the steady state
+    fine = _FOLLOWING_POINTS_PER_FRAME // timing.N
+    margins_nominal = loop_margins(nominal, timing, feedback)
+    steady = sinusoidal_steady_state(
+        nominal, timing, feedback, freq_hz=hdd.RRO_HZ, amplitude=hdd.RRO_AMPLITUDE, fine=fine
+    )
+    multirate = timing.N > 1
+    eval_offsets = np.sort((nominal.delay + timing.nu * T) % T) if multirate else np.zeros(1)
+    at_eval = sinusoidal_steady_state(
+        nominal,
+        timing,
+        feedback,
+        freq_hz=hdd.RRO_HZ,
+        amplitude=hdd.RRO_AMPLITUDE,
+        offsets=eval_offsets,
+    )
+    transient = None
+    if model == "A":
+        transient = simulate(
+            nominal,
+            timing,
+            frames=frames,
+            feedback=feedback,
+            fine=fine,
+            disturbances=Disturbances(output=sinusoid(hdd.RRO_AMPLITUDE, hdd.RRO_HZ)),
+        )
+    return FollowingCase(
+        model=model,
+        kind=kind,
+        timing=timing,
+        feedback=feedback,
+        loop=loop_response(nominal, timing, feedback, freq),
+        margins_nominal=margins_nominal,
+        margins_actual=loop_margins(hdd.actual_plant(**cfg.resonance), timing, feedback),
+        steady=steady,
+        at_evaluation=at_eval,
+        transient=transient,
+        evaluation_error=float(np.max(at_eval.amplitude)),
+        sampled_error=steady.sampled_amplitude,
+        max_error=float(np.max(steady.amplitude)),
+    )
+
+
+def _following(cfg: ReproduceConfig, progress: Progress | None) -> tuple[FollowingCase, ...]:
+    T = hdd.SAMPLING_PERIOD
+    nominal = hdd.nominal_plant()
+    freq = np.geomspace(1.0, 0.5 / T, 400)
+    cases = []
     for model in ("A", "B"):
         dm = hdd.disturbance_model(model)
+        controllers: list[tuple[str, control.StateSpace, FrameTiming]] = []
         for N in (2, 4):
             timing = hdd.timing(inputs=N)
-            controllers[f"{model}, N={N}"] = (design_pdr(nominal, timing, dm).feedback, timing)
-        timing1 = hdd.timing(inputs=1)
-        controllers[f"{model}, single-rate"] = (
-            design_single_rate_dob(nominal, T, dm).feedback,
-            timing1,
-        )
-    freq = np.geomspace(1.0, 0.5 / T, 400)
-    loops, margins, steady, transient, checks = {}, {}, {}, {}, {}
-    frames = 1200  # 0.17 s: the transient of 120 Hz runout from t = 0 and the steady state
-    for key, (ctrl, timing) in controllers.items():
-        loops[key] = loop_response(nominal, timing, ctrl, freq)
-        margins[key] = {
-            "nominal": loop_margins(nominal, timing, ctrl),
-            "actual": loop_margins(hdd.actual_plant(**cfg.resonance), timing, ctrl),
-        }
-        prof = sinusoidal_steady_state(
-            nominal,
-            timing,
-            ctrl,
-            freq_hz=hdd.RRO_HZ,
-            amplitude=hdd.RRO_AMPLITUDE,
-            fine=40 // timing.N,
-        )
-        steady[key] = prof
-        multirate = timing.N > 1
-        eval_offsets = np.sort((tau + timing.nu * T) % T) if multirate else np.zeros(1)
-        at_eval = sinusoidal_steady_state(
-            nominal,
-            timing,
-            ctrl,
-            freq_hz=hdd.RRO_HZ,
-            amplitude=hdd.RRO_AMPLITUDE,
-            offsets=eval_offsets,
-        )
-        checks[key] = {
-            "evaluation_instants": float(np.max(at_eval.amplitude)),
-            "samples": prof.sampled_amplitude,
-            "between": float(np.max(prof.amplitude)),
-            "crossover_hz": margins[key]["nominal"].crossover_hz,
-            "phase_margin_deg": margins[key]["nominal"].phase_margin_deg,
-            "gain_margin_db": margins[key]["nominal"].gain_margin_db,
-            "actual_stable": margins[key]["actual"].stable,
-        }
-        if key.startswith("A"):
-            transient[key] = simulate(
-                nominal,
-                timing,
-                frames=frames,
-                feedback=ctrl,
-                fine=40 // timing.N,
-                disturbances=Disturbances(output=sinusoid(hdd.RRO_AMPLITUDE, hdd.RRO_HZ)),
-            )
-        if progress is not None:
-            progress(1)
-    return {
-        "freq_hz": freq,
-        "loops": loops,
-        "margins": margins,
-        "steady": steady,
-        "transient": transient,
-        "checks": checks,
-    }
+            controllers.append((f"N={N}", design_pdr(nominal, timing, dm).feedback, timing))
+        dob = design_single_rate_dob(nominal, T, dm).feedback
+        controllers.append(("single-rate", dob, hdd.timing(inputs=1)))
+        for kind, feedback, timing in controllers:
+            cases.append(_following_case(model, kind, feedback, timing, cfg, freq))
+            if progress is not None:
+                progress(1)
+    return tuple(cases)
 
 
 # ---------------------------------------------------------------------- sensitivity
-SENSITIVITY_SETTINGS: list[dict[str, float]] = [
-    {},
-    {"resonance_hz": 2400.0},
-    {"resonance_hz": 3000.0},
-    {"zeta": 0.02},
-    {"zeta": 0.10},
-    {"kappa": -0.1},
-    {"kappa": -0.5},
-    {"kappa": 0.0},
-]
-
-
-def _sensitivity(designs: dict[Any, Any], cfg: ReproduceConfig, progress: Progress | None) -> list:
+def _sensitivity(
+    designs: _Designs, cfg: ReproduceConfig, progress: Progress | None
+) -> tuple[SensitivityRow, ...]:
     rows = []
     seeks = min(cfg.sensitivity_seeks, cfg.seeks)
     for change in SENSITIVITY_SETTINGS:
         resonance = {**cfg.resonance, **change}
         table = _monte_carlo(designs, cfg, seeks, cfg.seed + 1, resonance, None, ("PTC", "ZPETC"))
-        rows.append(
-            {
-                "change": change,
-                "resonance": resonance,
-                "seeks": seeks,
-                "A": {m: table["A"][m].as_dict() for m in ("PTC", "ZPETC")},
-                "B": {m: table["B"][m].as_dict() for m in ("PTC", "ZPETC")},
-            }
-        )
+        rows.append(SensitivityRow(dict(change), resonance, seeks, table))
         if progress is not None:
             progress(1)
-    return rows
+    return tuple(rows)
+
+
+# ---------------------------------------------------------------------- findings
+def _trajectory_settling(cfg: ReproduceConfig) -> dict[str, float]:
+    """When y* itself enters the seek band for good, in T_s (the floor of exact tracking)."""
+    T = hdd.SAMPLING_PERIOD
+    out = {}
+    for name, cond in hdd.CONDITIONS.items():
+        t = np.linspace(0, cfg.seek_frames * T, cfg.seek_frames * _TRAJECTORY_POINTS_PER_TS + 1)
+        remaining = cond.amplitude - cond.trajectory()(t)
+        out[name] = float(settling_time(t, remaining, hdd.SEEK_TOLERANCE)) / T
+    return out
+
+
+def _quantized(method: str, stats: SeekStats) -> QuantizedSeeks | None:
+    st = stats.samples_Ts[np.isfinite(stats.samples_Ts)]
+    if not st.size:
+        return None
+    k = np.round(st)
+    mode = int(np.bincount(k.astype(int)).argmax())
+    return QuantizedSeeks(method, mode, float(np.mean(k == mode)))
+
+
+def _findings(
+    cfg: ReproduceConfig,
+    designs: _Designs,
+    table3: dict[str, dict[str, SeekStats]],
+    example: dict[str, SimulationResult],
+    sensitivity: tuple[SensitivityRow, ...],
+) -> Findings:
+    T = hdd.SAMPLING_PERIOD
+    conds = tuple(hdd.CONDITIONS)
+
+    def compare(t: Mapping[str, Mapping[str, SeekStats]], fine: bool) -> dict[str, Comparison]:
+        def mean(s: SeekStats) -> float:
+            return s.fine_mean_Ts if fine else s.mean_Ts
+
+        return {c: Comparison.of(mean(t[c]["PTC"]), mean(t[c]["ZPETC"])) for c in conds}
+
+    no_res = [row for row in sensitivity if row.change == {"kappa": 0.0}]
+    quantization = (_quantized(m, table3["A"][m]) for m in ("PTC", "ZPETC"))
+    amplitude = hdd.CONDITIONS["A"].amplitude
+    return Findings(
+        sampled=compare(table3, fine=False),
+        continuous=compare(table3, fine=True),
+        no_resonance=compare(no_res[0].stats, fine=True) if no_res else None,
+        trajectory_settling_Ts=_trajectory_settling(cfg),
+        peak_seek_error={m: float(np.max(np.abs(s.e_fine))) for m, s in example.items()},
+        ringing={
+            m: float(np.max(np.abs(s.e_fine[s.t_fine > RING_FROM_TS * T])))
+            for m, s in example.items()
+        },
+        early_motion={
+            m: float(np.interp(0.0, s.t_fine, s.pe_fine)) / amplitude for m, s in example.items()
+        },
+        quantization=tuple(q for q in quantization if q is not None),
+        cancelled_pole_magnitudes=tuple(float(abs(p)) for p in designs.settling.cancelled_poles),
+        zpetc_zeros_kept=tuple(float(z.real) for z in designs.zpetc.zeros_kept),
+    )
 
 
 # ---------------------------------------------------------------------- the study
 def seek_table(cfg: ReproduceConfig | None = None) -> dict[str, dict[str, SeekStats]]:
-    """Only the Monte Carlo of Table 3 (both conditions, PTC and ZPETC)."""
+    """Only the Monte Carlo of Table 3: both conditions, every method of :data:`METHODS`.
+
+    Parameters
+    ----------
+    cfg : ReproduceConfig, optional
+        Settings (default :class:`ReproduceConfig`).
+
+    Returns
+    -------
+    dict
+        ``table[condition][method]``, the same numbers as ``reproduce(cfg).table3``.
+    """
     cfg = cfg if cfg is not None else ReproduceConfig()
     return _monte_carlo(_designs(cfg), cfg, cfg.seeks, cfg.seed, cfg.resonance, None)
 
 
 def progress_total(cfg: ReproduceConfig) -> int:
-    """Number of progress steps :func:`reproduce` reports."""
-    return 2 * len(METHODS) * cfg.seeks + 6 + len(SENSITIVITY_SETTINGS)
+    """Number of progress steps :func:`reproduce` reports.
+
+    Parameters
+    ----------
+    cfg : ReproduceConfig
+
+    Returns
+    -------
+    int
+        One per Table 3 seek, per following-mode controller and per sensitivity row.
+    """
+    return len(hdd.CONDITIONS) * len(METHODS) * cfg.seeks + 6 + len(SENSITIVITY_SETTINGS)
 
 
 def reproduce(
@@ -399,55 +875,34 @@ def reproduce(
     Parameters
     ----------
     cfg : ReproduceConfig, optional
+        Settings (default :class:`ReproduceConfig`: 2000 seeks as in the paper).
     progress : callable, optional
         Called with the number of steps done since the last call (see
         :func:`progress_total`), e.g. a progress bar's ``update``.
+
+    Returns
+    -------
+    Reproduction
     """
     cfg = cfg if cfg is not None else ReproduceConfig()
     designs = _designs(cfg)
     table3 = _monte_carlo(designs, cfg, cfg.seeks, cfg.seed, cfg.resonance, progress)
-    nominal = _nominal_seeks(designs, cfg, **cfg.resonance)
-    ptc: PerfectTrackingController = designs["ptc"]
-    zp: ZeroPhaseController = designs["zpetc"]
-    example = {}
-    for method in ("PTC", "ZPETC"):
-        ff, timing = designs[(method, "A")]
-        example[method] = simulate(
-            hdd.actual_plant(**cfg.resonance),
-            timing,
-            feedforward=ff,
-            feedback=designs["feedback"].feedback,
-            reference=hdd.CONDITIONS["A"].trajectory(),
-            fine=cfg.points_per_frame // timing.N,
-        )
-    freq = np.linspace(10.0, 0.5 / hdd.SAMPLING_PERIOD, 300)
-    command = {
-        "PTC (samples)": ptc.command_response(freq),
-        "PTC (evaluation instants)": ptc.command_response(freq, at="evaluation"),
-        "ZPETC": zp.command_response(freq),
-    }
-    # nominal PTC, no feedback needed: exact at the evaluation instants
-    ff_a = ptc.feedforward(hdd.CONDITIONS["A"].trajectory(), cfg.seek_frames)
-    te = ff_a.t_eval.reshape(-1)
-    r = open_loop_response(
-        ptc.lifted, ff_a.u0, initial_state=ff_a.initial_state, t0=ff_a.t[0], t_eval=te
-    )
-    x_star = desired_state(ptc.lifted.plant, hdd.CONDITIONS["A"].trajectory(), te)
-    ptc_err = float(np.max(np.abs(r.x_fine[:, 0] - x_star[:, 0])))
+    example = _example_seeks(designs, cfg)
     following = _following(cfg, progress)
     sensitivity = _sensitivity(designs, cfg, progress)
     return Reproduction(
         config=cfg,
-        feedback=designs["feedback"],
-        ptc=ptc,
-        zpetc=zp,
-        settling=designs["settling"],
+        feedback=designs.feedback,
+        ptc=designs.ptc,
+        ptc_resonance=designs.ptc_resonance,
+        zpetc=designs.zpetc,
+        settling=designs.settling,
         table3=table3,
-        nominal_seek_Ts=nominal,
+        nominal_seeks=_nominal_seeks(designs, cfg),
         example=example,
-        command_freq_hz=freq,
-        command=command,
+        command=_command(designs),
         following=following,
         sensitivity=sensitivity,
-        ptc_tracking_error=ptc_err,
+        ptc_tracking_error=_ptc_tracking_error(designs.ptc, cfg),
+        findings=_findings(cfg, designs, table3, example, sensitivity),
     )

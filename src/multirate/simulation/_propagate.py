@@ -78,6 +78,7 @@ def run_linear(
         y = H @ traj[:, :n_z, :]
     return V, y
 
+
 def run_stepwise(
     loop: FrameLoop,
     U0: NDArray[np.float64],
