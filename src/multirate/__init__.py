@@ -20,7 +20,7 @@ The names most programs need are re-exported here.
 import sys as _sys
 
 from . import analysis, designs, hdd, models, signals, simulation
-from ._validation import SingularDesignError
+from ._validation import IllConditionedDesignWarning, SingularDesignError
 from ._version import __version__ as __version__
 from .designs import (
     DisturbanceRejectionController,
@@ -71,6 +71,7 @@ __all__ = [
     "Disturbances",
     "Feedforward",
     "FrameTiming",
+    "IllConditionedDesignWarning",
     "LTIGenerator",
     "LiftedPlant",
     "MatchContinuous",

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "IllConditionedDesignWarning",
     "SingularDesignError",
     "as_matrix",
     "as_vector",
@@ -42,6 +43,20 @@ class SingularDesignError(ValueError):
         self.condition_number = condition_number
 
 
+class IllConditionedDesignWarning(UserWarning):
+    """A perfect design is accepted, but its lifted input matrix is ill-conditioned.
+
+    Attributes
+    ----------
+    condition_number : float
+        The scaled condition number of the matrix that is inverted.
+    """
+
+    def __init__(self, message: str, condition_number: float) -> None:
+        super().__init__(message)
+        self.condition_number = condition_number
+
+
 def fmt(value: object, *, limit: int = 120) -> str:
     """Short printable form of a user value for error messages."""
     try:
@@ -62,17 +77,33 @@ def fmt(value: object, *, limit: int = 120) -> str:
 
 
 def _as_float_array(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """``value`` as a float array; strings, booleans, complex numbers and ragged nests refused."""
     if value is None:
         raise TypeError(f"{name} must be an array of real numbers; got None")
+    if isinstance(value, str | bytes):
+        raise TypeError(f"{name} must be an array of real numbers; got a string {value!r}")
     try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        if np.iscomplexobj(value):
-            raise TypeError(f"{name} must be real-valued; got complex values {fmt(value)}") from exc
+        raw = np.asarray(value)
+    except ValueError:
+        raise ValueError(
+            f"{name} must be a rectangular array of real numbers; got nested sequences of "
+            f"different lengths: {fmt(value)}"
+        ) from None
+    kind = raw.dtype.kind
+    if kind == "O":  # e.g. Fractions or a mix of number types: each element must be real
+        flat = raw.reshape(-1)
+        if all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in flat):
+            return np.asarray(raw, dtype=np.float64)
+        kind = "U"
+    if kind == "c":
+        raise TypeError(f"{name} must be real-valued; got complex values {fmt(raw)}")
+    if kind == "b":
+        raise TypeError(f"{name} must be an array of real numbers; got booleans {fmt(raw)}")
+    if kind not in "iuf":
         raise TypeError(
             f"{name} must be an array of real numbers; got {type(value).__name__} {fmt(value)}"
-        ) from exc
-    return arr
+        )
+    return np.asarray(raw, dtype=np.float64)
 
 
 def _check_finite(name: str, arr: NDArray[np.float64]) -> None:

@@ -63,7 +63,8 @@ def relative_degree(plant: PlantLike) -> int:
     p = as_plant(plant).require_siso()
     b, row = p.B[:, 0], p.C[0].copy()
     for k in range(p.order):
-        if abs(float(row @ b)) > 1e-9 * np.linalg.norm(row) * np.linalg.norm(b):
+        # nonzero unless its terms cancel: free of units and of the state scaling
+        if abs(float(row @ b)) > 1e-9 * float(np.abs(row) @ np.abs(b)):
             return k + 1
         row = row @ p.A
     raise ValueError("the plant's input does not reach its output (infinite relative degree)")
@@ -192,7 +193,11 @@ def stable_inverse(plant: PlantLike, trajectory: Trajectory) -> StableInverse:
             f"continuous derivatives, but has {trajectory.smoothness}"
         )
     g = _generator(trajectory)
-    A, b, c = plant.A, plant.B[:, 0], plant.C[0]
+    # work in balanced coordinates x = D x_b (an exact diagonal similarity): the normal
+    # form of a badly scaled realization (a modal form [q, q'] with w^2 ~ 1e9) loses digits
+    _, (dscale, _) = scipy.linalg.matrix_balance(plant.A, permute=False, separate=True)
+    A = plant.A * dscale[None, :] / dscale[:, None]
+    b, c = plant.B[:, 0] / dscale, plant.C[0] * dscale
     rows = [c]
     for _ in range(r - 1):
         rows.append(rows[-1] @ A)
@@ -230,7 +235,7 @@ def stable_inverse(plant: PlantLike, trajectory: Trajectory) -> StableInverse:
         trajectory=trajectory,
         relative_degree=r,
         preview=preview,
-        _Ti=readonly(Ti),
+        _Ti=readonly(dscale[:, None] * Ti),
         _gen=g,
         _parts=tuple(parts),
     )
@@ -349,7 +354,8 @@ def desired_state(plant: PlantLike, trajectory: Trajectory, t: ArrayLike) -> NDA
             "reference model of relative degree >= n)"
         )
     Y = trajectory.derivatives(t, n - 1)  # (n, P)
-    return np.asarray(np.linalg.solve(O, Y).T, dtype=np.float64)
+    scale = np.linalg.norm(O, axis=1)  # solve the row-scaled system: units drop out
+    return np.asarray(np.linalg.solve(O / scale[:, None], Y / scale[:, None]).T, dtype=np.float64)
 
 
 def observability_for_output_derivatives(plant: Plant) -> NDArray[np.float64]:
@@ -374,9 +380,11 @@ def observability_for_output_derivatives(plant: Plant) -> NDArray[np.float64]:
     for _ in range(plant.order - 1):
         rows.append(rows[-1] @ plant.A)
     O = np.array(rows)
-    if np.linalg.cond(O) > 1e12:
+    # each row scaled to unit norm, so the test does not depend on time units
+    cond = float(np.linalg.cond(O / np.linalg.norm(O, axis=1, keepdims=True)))
+    if not cond < 1e12:
         raise ValueError(
-            f"plant is not observable from its output (cond(O) = {np.linalg.cond(O):.3g}): "
+            f"plant is not observable from its output (row-scaled cond(O) = {cond:.3g}): "
             "the desired state is not determined by y*"
         )
     return O

@@ -11,7 +11,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import readonly
-from ..models.lifting import LiftedPlant, checked_inverse, lift
+from ..models.lifting import LiftedPlant, checked_inverse, lift, scaled_condition
 from ..models.plant import Plant, PlantLike, as_plant
 from ..models.timing import FrameTiming, as_timing
 from ..signals.disturbance import augment
@@ -53,6 +53,10 @@ class DisturbanceRejectionController:
         :func:`multirate.analysis.loop_margins` or ``ptc.c1``.
     regulator : MatchContinuous or PlaceFramePoles
         The rule used for ``F_p``.
+    condition_number : float
+        Scaled condition number of ``B_tilde_p``: rejection at the evaluation instants
+        holds to about ``condition_number x 2.2e-16`` relative (warns above 1e8, refused
+        above 1e10).
     """
 
     plant: Plant
@@ -67,6 +71,7 @@ class DisturbanceRejectionController:
     observer: GopinathObserver
     feedback: control.StateSpace
     regulator: MatchContinuous | PlaceFramePoles
+    condition_number: float
 
     @property
     def regulator_poles(self) -> NDArray[np.complex128]:
@@ -282,4 +287,5 @@ def design_pdr(
         observer=obs,
         feedback=feedback,
         regulator=regulator,
+        condition_number=scaled_condition(B_tp),
     )

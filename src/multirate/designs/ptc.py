@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._recursion import propagate
 from .._validation import as_vector, check_integer, check_scalar, readonly
 from ..models.discretize import response_from_rest
-from ..models.lifting import LiftedPlant, lift
+from ..models.lifting import LiftedPlant, lift, scaled_condition
 from ..models.plant import PlantLike
 from ..models.systems import DiscreteLike, as_discrete, fir, static_gain
 from ..models.timing import FrameTiming
@@ -71,11 +71,17 @@ class PerfectTrackingController:
         The design model.
     F : ndarray, shape (N, n)
     K : ndarray, shape (N, n M)
+    condition_number : float
+        Scaled condition number of ``B_tilde`` (rows and columns at unit norm, so free of
+        units). Perfect tracking holds at the evaluation instants to about
+        ``condition_number x 2.2e-16`` relative; designs above 1e8 warn
+        (:class:`multirate.IllConditionedDesignWarning`), above 1e10 they are refused.
     """
 
     lifted: LiftedPlant
     F: NDArray[np.float64]
     K: NDArray[np.float64]
+    condition_number: float
 
     # --------------------------------------------------------------- factors
     def coprime_factors(self) -> tuple[control.StateSpace, control.StateSpace]:
@@ -353,4 +359,9 @@ def design_ptc(plant: PlantLike, timing: FrameTiming) -> PerfectTrackingControll
     """
     L = lift(plant, timing)
     Binv = L.B_tilde_inverse()
-    return PerfectTrackingController(lifted=L, F=readonly(-Binv @ L.A_tilde), K=readonly(Binv))
+    return PerfectTrackingController(
+        lifted=L,
+        F=readonly(-Binv @ L.A_tilde),
+        K=readonly(Binv),
+        condition_number=scaled_condition(L.B_tilde),
+    )

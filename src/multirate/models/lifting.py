@@ -5,13 +5,14 @@ See :func:`lift` for what every matrix means, with and without an input delay.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import SingularDesignError, fmt, readonly
+from .._validation import IllConditionedDesignWarning, SingularDesignError, fmt, readonly
 from .discretize import response_from_rest
 from .plant import Plant, PlantLike, as_plant
 from .timing import FrameTiming, as_timing
@@ -19,13 +20,17 @@ from .timing import FrameTiming, as_timing
 if TYPE_CHECKING:
     import control
 
-__all__ = ["LiftedPlant", "lift"]
+__all__ = ["LiftedPlant", "checked_inverse", "lift", "scaled_condition"]
 
 # A delayed input whose effect ends within this fraction of a frame after the frame
 # instant carries no state (guards against rounding when tau is a multiple of T_f/N).
 _EDGE = 1e-12
-# Scaled condition number beyond which B_tilde is treated as singular.
+# Scaled condition number beyond which B_tilde is treated as singular (perfect tracking
+# would hold only to about 1e10 x eps = 2e-6 relative), and from which a design warns
+# (accuracy worse than about 2e-8 relative).
 _COND_LIMIT = 1e10
+_WARN_COND = 1e8
+_EPS = float(np.finfo(float).eps)
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,7 +367,37 @@ def _state_map(
 def checked_inverse(
     matrix: NDArray[np.float64], name: str, timing: FrameTiming, n: int
 ) -> NDArray[np.float64]:
-    """Inverse of a lifted input matrix, with errors that explain what went wrong."""
+    """Inverse of a lifted input matrix, with errors that explain what went wrong.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (n M, N)
+        ``B_tilde`` or a block of it.
+    name : str
+        Its name, for messages.
+    timing : FrameTiming
+        The timing it comes from (to explain a singular matrix).
+    n : int
+        Plant order.
+
+    Returns
+    -------
+    ndarray
+        The inverse, computed from the row- and column-equilibrated matrix whose
+        condition number is judged.
+
+    Raises
+    ------
+    ValueError
+        If the matrix is not square, naming the ``N`` or ``M`` that works.
+    SingularDesignError
+        Above a scaled condition number of 1e10.
+
+    Warns
+    -----
+    IllConditionedDesignWarning
+        Above 1e8: the perfect property then holds only to about cond x eps relative.
+    """
     rows, cols = matrix.shape
     if rows != cols:
         hint = (
@@ -374,12 +409,7 @@ def checked_inverse(
             f"{name} must be square for a perfect design (N = n M); got N = {timing.N}, "
             f"n = {n}, M = {timing.M}, so {name} is {rows} x {cols}: {hint}"
         )
-    # equilibrate rows and columns so that the test does not depend on units
-    r = np.linalg.norm(matrix, axis=1)
-    c = np.linalg.norm(matrix, axis=0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scaled = matrix / np.where(r > 0, r, 1)[:, None] / np.where(c > 0, c, 1)[None, :]
-    cond = float(np.linalg.cond(scaled)) if np.all(r > 0) and np.all(c > 0) else float("inf")
+    scaled, r, c, cond = _equilibrated(matrix)
     if not np.isfinite(cond) or cond > _COND_LIMIT:
         counts = [int(np.sum(timing.mu[:-1] < nu_k - 1e-12)) for nu_k in timing.nu]
         short = [k + 1 for k, c_k in enumerate(counts) if c_k < n * (k + 1)]
@@ -400,4 +430,49 @@ def checked_inverse(
             f"{_COND_LIMIT:.0e}); {cause}. mu = {fmt(timing.mu)}, nu = {fmt(timing.nu)}",
             cond,
         )
-    return np.asarray(np.linalg.inv(matrix), dtype=np.float64)
+    if cond > _WARN_COND:
+        warnings.warn(
+            IllConditionedDesignWarning(
+                f"{name} has scaled condition number {cond:.3g}: perfect tracking / rejection "
+                f"holds at the evaluation instants only to about {cond * _EPS:.1g} relative "
+                "(condition number x machine epsilon). Fewer or better spread evaluation "
+                "instants (nu), or input changes (mu) spread over the frame, lower it.",
+                cond,
+            ),
+            stacklevel=3,
+        )
+    # invert the matrix whose conditioning was judged, then undo the scaling:
+    # (R M C)^-1 = C^-1 M^-1 R^-1, so M^-1 = diag(1/c) (scaled)^-1 diag(1/r)
+    inv = np.linalg.inv(scaled) / c[:, None] / r[None, :]
+    return np.asarray(inv, dtype=np.float64)
+
+
+def scaled_condition(matrix: NDArray[np.float64]) -> float:
+    """2-norm condition number of ``matrix`` after scaling its rows and columns to unit norm.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (k, k)
+
+    Returns
+    -------
+    float
+        ``inf`` for a zero row or column. Free of units (tracks vs metres, volts vs
+        amperes): this is the number the perfect designs are judged by.
+    """
+    return _equilibrated(matrix)[3]
+
+
+def _equilibrated(
+    matrix: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    """``(R M C, r, c, cond(R M C))`` with ``R = diag(1/r)`` (rows) and ``C = diag(1/c)``."""
+    r = np.linalg.norm(matrix, axis=1)
+    rs = np.where(r > 0, r, 1.0)
+    scaled_rows = matrix / rs[:, None]
+    c = np.linalg.norm(scaled_rows, axis=0)
+    cs = np.where(c > 0, c, 1.0)
+    scaled = scaled_rows / cs[None, :]
+    ok = bool(np.all(r > 0) and np.all(c > 0))
+    cond = float(np.linalg.cond(scaled)) if ok else float("inf")
+    return scaled, rs, cs, cond

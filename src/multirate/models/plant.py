@@ -136,11 +136,32 @@ class Plant:
             ``num`` (proper transfer function).
         delay : float, optional
             Input delay in seconds.
+
+        Returns
+        -------
+        Plant
+            A realization chosen for accuracy: the balanced cascade of sections of
+            :meth:`from_zpk` built from the roots of ``num`` and ``den`` (refined by
+            Newton's method on the coefficients), unless it reproduces ``num(s) / den(s)``
+            clearly worse than the companion form on a frequency grid spanning the
+            roots. The cascade stays exact for lightly damped modes spread over decades
+            (a companion form loses about a digit per mode there: 1e-4 relative at order
+            6, 1e-1 at 8, all NaN from 16); the companion form is the better one for
+            repeated roots such as ``(tau s + 1)^4``, whose computed roots scatter.
+
+        Examples
+        --------
+        >>> from multirate import Plant
+        >>> p = Plant.from_tf([2.337e8], [1, 0, 0], delay=76.7e-6)
+        >>> p.order, p.delay
+        (2, 7.67e-05)
         """
         num_v = np.trim_zeros(as_vector("num", num), "f")
         den_v = np.trim_zeros(as_vector("den", den), "f")
         if den_v.size == 0:
             raise ValueError(f"den must have a non-zero coefficient; got {fmt(den)}")
+        if num_v.size == 0:
+            raise ValueError(f"num must have a non-zero coefficient; got {fmt(num)}")
         if num_v.size > den_v.size:
             raise ValueError(
                 f"the transfer function must be proper (deg num <= deg den); got num={fmt(num)}"
@@ -148,9 +169,57 @@ class Plant:
             )
         if den_v.size == 1:
             raise ValueError(f"den must have degree >= 1 (a plant with states); got {fmt(den)}")
-        import control
+        check_scalar("delay", delay, nonnegative=True, unit="s")
+        A, B, C, D = _tf_realization(num_v, den_v)
+        return cls(A, B, C, D, delay=delay)
 
-        return cls.from_control(control.tf(num_v, den_v), delay=delay)
+    @classmethod
+    def from_zpk(
+        cls, zeros: ArrayLike, poles: ArrayLike, gain: float, *, delay: float = 0.0
+    ) -> Plant:
+        """Plant from zeros, poles and gain: ``k prod (s - z_i) / prod (s - p_i)``.
+
+        Parameters
+        ----------
+        zeros, poles : array_like
+            Finite zeros and poles (rad/s); complex ones in conjugate pairs.
+        gain : float
+            ``k``, the leading coefficient ratio.
+        delay : float, optional
+            Input delay in seconds.
+
+        Returns
+        -------
+        Plant
+            A cascade of first- and second-order sections (poles paired with their
+            nearest zeros), each in a form scaled by its natural frequency, then balanced
+            by an exact diagonal similarity (powers of 2). Its states have no physical
+            meaning; results that do not depend on coordinates (inputs, outputs,
+            frequency responses, feedback controllers) agree with any other realization
+            of the same transfer function.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from multirate import Plant
+        >>> w = 2 * np.pi * 2700
+        >>> p = Plant.from_zpk([], [0, 0, -0.05 * w + 1j * w, -0.05 * w - 1j * w], 1e8)
+        >>> p.order
+        4
+        """
+        z = _roots("zeros", zeros)
+        p = _roots("poles", poles)
+        k = check_scalar("gain", gain)
+        if p.size == 0:
+            raise ValueError("poles must not be empty: a plant needs states")
+        if z.size > p.size:
+            raise ValueError(
+                f"a plant must be proper: {z.size} zeros but {p.size} poles; got zeros {fmt(z)}"
+            )
+        if k == 0.0:
+            raise ValueError("gain must be nonzero (the input would not reach the output)")
+        A, B, C, D = _cascade(z, p, k)
+        return cls(A, B, C, D, delay=delay)
 
     @classmethod
     def from_control(cls, sys: PlantLike, *, delay: float | None = None) -> Plant:
@@ -160,10 +229,15 @@ class Plant:
         ----------
         sys : control.StateSpace or control.TransferFunction or Plant
             A continuous-time system. A ``Plant`` is returned as is (or with the new
-            ``delay``).
+            ``delay``). A state space keeps its coordinates; a SISO transfer function
+            is realized as by :meth:`from_tf` (a balanced cascade, not a companion form).
         delay : float, optional
             Input delay in seconds. python-control 0.10 systems carry no delay, so
             by default a ``delay`` attribute of ``sys`` is used if it has one, else 0.
+
+        Returns
+        -------
+        Plant
 
         Raises
         ------
@@ -188,6 +262,8 @@ class Plant:
             )
         if delay is None:
             delay = float(getattr(sys, "delay", 0.0) or 0.0)
+        if isinstance(sys, control.TransferFunction) and sys.ninputs == sys.noutputs == 1:
+            return cls.from_tf(sys.num[0][0], sys.den[0][0], delay=delay)
         ss = control.ss(sys)
         return cls(ss.A, ss.B, ss.C, ss.D, delay=delay)
 
@@ -275,6 +351,218 @@ class Plant:
             f"Plant(order={self.order}, inputs={self.n_inputs}, outputs={self.n_outputs}, "
             f"delay={self.delay!r})"
         )
+
+
+def _balance(
+    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Exact diagonal similarity (powers of 2) that balances ``A``; B and C follow."""
+    import scipy.linalg
+
+    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    # + 0.0: no negative zeros
+    return (
+        A * scale[None, :] / scale[:, None] + 0.0,
+        B / scale[:, None] + 0.0,
+        C * scale[None, :] + 0.0,
+    )
+
+
+def _companion(
+    num: NDArray[np.float64], den: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """python-control's controllable companion form of ``num / den`` .
+
+    Its first ``r`` rows of ``c A^k`` are exact shifts, which keeps the derivatives of
+    reference-model trajectories exact; its weakness is spread, lightly damped roots.
+    """
+    import control
+
+    ss = control.ss(control.tf(num, den))
+    return (
+        np.asarray(ss.A, dtype=np.float64),
+        np.asarray(ss.B, dtype=np.float64),
+        np.asarray(ss.C, dtype=np.float64),
+        np.asarray(ss.D, dtype=np.float64),
+    )
+
+
+def _tf_realization(
+    num: NDArray[np.float64], den: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The more accurate of the cascade and the companion realization of ``num / den``."""
+    zeros, poles = _polished_roots(num), _polished_roots(den)
+    candidates = [_companion(num, den)]
+    try:
+        candidates.append(_cascade(zeros, poles, float(num[0] / den[0])))
+    except ValueError:  # sections scipy cannot pair: keep the companion form
+        pass
+    mags = np.abs(np.concatenate([zeros, poles]))
+    mags = mags[mags > 0]
+    lo, hi = (float(mags.min()) / 10, float(mags.max()) * 10) if mags.size else (0.1, 10.0)
+    s = 1j * np.geomspace(lo, hi, 64)
+    with np.errstate(all="ignore"):
+        want = np.polyval(num, s) / np.polyval(den, s)
+
+        def error(r: tuple[NDArray[np.float64], ...]) -> float:
+            A, B, C, D = r
+            got = (C @ np.linalg.solve(s[:, None, None] * np.eye(A.shape[0]) - A, B))[..., 0, 0]
+            got = got + D[0, 0]
+            err = np.abs(got - want) / np.maximum(np.abs(want), 1e-300)
+            return float(np.max(err)) if np.all(np.isfinite(err)) else np.inf
+
+        errors = [error(c) for c in candidates]
+    # the cascade unless it reproduces num / den clearly worse (scattered repeated roots):
+    # both can match the transfer function while the companion form's exponentials are
+    # far worse conditioned (spread, lightly damped roots)
+    if len(candidates) == 2 and not errors[1] > max(10 * errors[0], 1e-10):
+        return candidates[1]
+    return candidates[0]
+
+
+def _polished_roots(coeffs: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """Roots of a real polynomial, refined by Newton's method on the coefficients as given.
+
+    ``np.roots`` (companion eigenvalues) is backward stable for the coefficient vector as a
+    whole, so roots set by small coefficients lose digits when the roots span decades (about
+    1e-6 relative for 10 lightly damped modes over three decades). A few safeguarded Newton
+    steps on the polynomial itself bring each root to the accuracy its coefficients allow.
+    Conjugate pairs stay exact pairs: the upper half is refined and mirrored.
+    """
+    if coeffs.size < 2:
+        return np.zeros(0, dtype=np.complex128)
+    raw = np.roots(coeffs)
+    is_real = np.abs(raw.imag) <= 1e-12 * np.abs(raw)  # LAPACK returns exact pairs otherwise
+    real = raw[is_real].real.astype(np.complex128)
+    upper = raw[~is_real & (raw.imag > 0)]
+    d = np.polyder(coeffs)
+    out = []
+    for r0 in np.concatenate([real, upper]):
+        # never move further than a quarter of the way to the nearest other root
+        others = np.abs(raw - r0)
+        others = others[others > 0]
+        reach = 0.25 * float(np.min(others)) if others.size else np.inf
+        r = r0
+        f = np.polyval(coeffs, r)
+        for _ in range(8):
+            df = np.polyval(d, r)
+            if df == 0 or f == 0:
+                break
+            cand = r - f / df
+            if r0.imag == 0:
+                cand = complex(cand.real)
+            fc = np.polyval(coeffs, cand)
+            if not abs(fc) < abs(f) or abs(cand - r0) > reach:  # safeguards
+                break
+            r, f = cand, fc
+        out.append(r)
+    refined = np.array(out, dtype=np.complex128)
+    n_real = real.size
+    return np.concatenate([refined[:n_real], refined[n_real:], np.conj(refined[n_real:])])
+
+
+def _roots(name: str, value: ArrayLike) -> NDArray[np.complex128]:
+    """Roots as a complex vector, checked to be finite and closed under conjugation."""
+    r = np.atleast_1d(np.asarray(value))
+    if r.dtype.kind not in "iufc" or r.ndim != 1:
+        raise TypeError(f"{name} must be a 1-D array of (complex) numbers; got {fmt(value)}")
+    r = r.astype(np.complex128)
+    if not np.all(np.isfinite(r)):
+        raise ValueError(f"{name} must be finite; got {fmt(r)}")
+    scale = max(1.0, float(np.max(np.abs(r), initial=0.0)))
+    conj = np.sort_complex(np.conj(r))
+    if not np.allclose(np.sort_complex(r), conj, rtol=0, atol=1e-9 * scale):
+        raise ValueError(f"{name} must come in complex-conjugate pairs; got {fmt(r)}")
+    return r
+
+
+def _section(
+    b: NDArray[np.float64], a: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    """One analog section ``(b0 s^2 + b1 s + b2) / (a0 s^2 + a1 s + a2)`` as ``(A, B, C, D)``."""
+    if a[0] == 0.0:  # first order: (b1 s + b2) / (a1 s + a2)
+        p = a[2] / a[1]
+        d = b[1] / a[1]
+        r = b[2] / a[1] - d * p
+        return np.array([[-p]]), np.array([[1.0]]), np.array([[r]]), d
+    a1, a2 = a[1] / a[0], a[2] / a[0]
+    b0, b1, b2 = b / a[0]
+    # state [q, q' / w]: A = [[0, w], [-a2 / w, -a1]], (sI - A)^-1 [0; 1] = [w; s] / den
+    w = np.sqrt(abs(a2)) if a2 != 0.0 else (abs(a1) if a1 != 0.0 else 1.0)
+    A = np.array([[0.0, w], [-a2 / w, -a1]])
+    C = np.array([[(b2 - b0 * a2) / w, b1 - b0 * a1]])
+    return A, np.array([[0.0], [1.0]]), C, float(b0)
+
+
+def _split(r: NDArray[np.complex128]) -> list[NDArray[np.complex128]]:
+    """Roots in groups of one real, two reals or one conjugate pair, by magnitude."""
+    is_real = np.abs(r.imag) <= 1e-12 * np.abs(r)
+    reals = np.sort(r[is_real].real)[::-1]  # nearest the origin first among negatives
+    reals = reals[np.argsort(np.abs(reals), kind="stable")]
+    pairs = r[~is_real & (r.imag > 0)]
+    groups = [np.array([q, np.conj(q)]) for q in pairs[np.argsort(np.abs(pairs))]]
+    groups += [reals[i : i + 2].astype(np.complex128) for i in range(0, reals.size, 2)]
+    return groups
+
+
+def _sections(
+    z: NDArray[np.complex128], p: NDArray[np.complex128], k: float
+) -> list[NDArray[np.float64]]:
+    """Rows ``[b0, b1, b2, a0, a1, a2]`` of first- and second-order sections.
+
+    Each pole group (a conjugate pair, two reals, or a last real) takes the zeros nearest
+    to it, at most as many as its poles; the gain goes to the first section.
+    """
+    pole_groups = _split(p)
+    zero_groups = _split(z)
+    taken: list[list[complex]] = [[] for _ in pole_groups]
+    # place whole zero groups (pairs first) in the nearest section with room
+    for zg in sorted(zero_groups, key=len, reverse=True):
+        for q in (
+            [zg]
+            if zg.size == 2 and abs(zg[0].imag) > 0
+            else [zg[i : i + 1] for i in range(zg.size)]
+        ):
+            room = [i for i, pg in enumerate(pole_groups) if len(taken[i]) + q.size <= pg.size]
+            best = min(room, key=lambda i: float(np.min(np.abs(pole_groups[i] - q[0]))))
+            taken[best] += list(q)
+    rows = []
+    for i, pg in enumerate(pole_groups):
+        a = np.real(np.poly(pg))
+        b = np.real(np.poly(np.array(taken[i], dtype=np.complex128))) if taken[i] else np.ones(1)
+        row = np.zeros(6)
+        row[3 - b.size : 3] = b * (k if i == 0 else 1.0)
+        row[6 - a.size :] = a
+        rows.append(row)
+    return rows
+
+
+def _cascade(
+    z: NDArray[np.complex128], p: NDArray[np.complex128], k: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A balanced series connection of the sections of ``k prod(s - z) / prod(s - p)``."""
+    sos = _sections(z, p, k)
+    A = np.zeros((0, 0))
+    B = np.zeros((0, 1))
+    C = np.zeros((1, 0))
+    D = np.ones((1, 1))
+    for row in sos:
+        A2, B2, C2, d2 = _section(row[:3], row[3:])
+        n1, n2 = A.shape[0], A2.shape[0]
+        A_new = np.zeros((n1 + n2, n1 + n2))
+        A_new[:n1, :n1] = A
+        A_new[n1:, :n1] = B2 @ C
+        A_new[n1:, n1:] = A2
+        B = np.vstack([B, B2 @ D])
+        C = np.hstack([d2 * C, C2])
+        A, D = A_new, d2 * D
+    # spread the gain evenly between the input and output maps, then balance A exactly
+    nb, nc = float(np.linalg.norm(B)), float(np.linalg.norm(C))
+    if nb > 0 and nc > 0:
+        g = np.sqrt(nc / nb)
+        B, C = B * g, C / g
+    A, B, C = _balance(A, B, C)
+    return A, B, C, D
 
 
 def as_plant(value: PlantLike, name: str = "plant", *, delay: float | None = None) -> Plant:
