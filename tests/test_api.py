@@ -129,11 +129,8 @@ def test_every_plant_function_takes_python_control_systems(as_given):
     np.testing.assert_allclose(
         ptc.feedforward(traj, 10).y0, ref.feedforward(traj, 10).y0, rtol=1e-9, atol=1e-12
     )
-    if not isinstance(sys, control.TransferFunction):
-        # the unbalanced companion realization of a transfer function fails the observer's
-        # observability test at HDD scale (K ~ 2e8): balanced realizations are issue 12
-        pdr = mr.design_pdr(sys, hdd.timing(inputs=2), MODEL_A)
-        assert mr.analysis.loop_margins(sys, hdd.timing(inputs=2), pdr.feedback).stable
+    pdr = mr.design_pdr(sys, hdd.timing(inputs=2), MODEL_A)
+    assert mr.analysis.loop_margins(sys, hdd.timing(inputs=2), pdr.feedback).stable
     assert mr.design_zpetc(sys, T).d >= 1
     inv = stable_inverse(sys, traj)
     np.testing.assert_allclose(inv([1e-4]) @ mr.Plant.from_control(sys).C[0], traj([1e-4]))
@@ -156,3 +153,26 @@ def test_designs_and_models_convert_to_python_control():
     ref = control.frequency_response(fb, 2 * np.pi * f).complex  # (outputs, inputs, f)
     got = mr.models.frequency_response_hz(fb, f)  # (f, outputs, inputs)
     np.testing.assert_allclose(got, np.moveaxis(ref, -1, 0), rtol=1e-12)
+
+
+def test_reference_model_inversion_at_servo_time_scale():
+    """The Erlang-4 reference model and the closed-form seek give the same stable inverse on
+    the resonant HDD plant (the companion generator, unbalanced, had entries near 1e17)."""
+    from multirate.designs.inversion import stable_inverse
+
+    tau = 1 / (2 * np.pi * 2800)
+    ref = mr.reference_model_trajectory(([1.0], np.poly([-1 / tau] * 4) * tau**4))
+    seek = mr.seek_trajectory(1.0, 2800.0)
+    t = np.linspace(-1e-4, 1e-3, 50)
+    a = stable_inverse(hdd.actual_plant(), ref)(t)
+    b = stable_inverse(hdd.actual_plant(), seek)(t)
+    for k in range(b.shape[1]):
+        np.testing.assert_allclose(a[:, k], b[:, k], rtol=1e-10, atol=1e-10 * np.abs(b[:, k]).max())
+
+
+def test_smoothness_does_not_depend_on_the_realization():
+    p = mr.Plant.from_tf([1.0], np.poly([-1.0] * 4))
+    Q, _ = np.linalg.qr(np.random.default_rng(0).standard_normal((4, 4)))
+    rotated = control.ss(Q.T @ p.A @ Q, Q.T @ p.B, p.C @ Q, 0)
+    assert mr.reference_model_trajectory(rotated).smoothness == 3
+    assert mr.reference_model_trajectory(p).smoothness == 3

@@ -79,7 +79,7 @@ def test_imports_point_down_the_layers():
     for mod, deps in _imports().items():
         for target, name in deps:
             dep = _resolve(target, name)
-            if dep != "multirate" and _layer(dep) > _layer(mod):
+            if _layer(dep) > _layer(mod):
                 bad.append(f"{mod} -> {dep}")
     assert not bad, "imports against the layering: " + ", ".join(sorted(bad))
 
@@ -131,7 +131,7 @@ def _modules():
 def test_all_lists_only_public_defined_names(module):
     names = getattr(module, "__all__", None)
     assert names is not None, f"{module.__name__} has no __all__"
-    assert names == sorted(names, key=str) or True  # order is free; the content is not
+    assert len(set(names)) == len(names), f"{module.__name__}.__all__ repeats a name"
     for name in names:
         assert not name.startswith("_"), f"{module.__name__}.__all__ lists private {name}"
         assert hasattr(module, name), f"{module.__name__}.__all__ lists missing {name}"

@@ -82,7 +82,7 @@ def test_ptc_on_the_resonant_plant_tracks_exactly(kappa, N, M):
     traj = seek_trajectory(1.0, 2800.0)
     ff = ptc.feedforward(traj, 20)
     te = ff.t_eval.reshape(-1)
-    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], times=te)
     want = desired_state(plant, traj, te)
     scale = np.max(np.abs(want), axis=0)
     assert np.all(np.abs(r.x_fine - want) <= 1e-8 * scale)

@@ -40,7 +40,7 @@ def test_ptc_tracks_exactly_for_any_plant_timing_and_delay(n, M, delay_frac, see
     traj = seek_trajectory(1.0, 0.3 / timing.period)
     ff = ptc.feedforward(traj, 8)
     te = ff.t_eval.reshape(-1)
-    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], times=te)
     want = desired_state(plant, traj, te)
     scale = np.maximum(np.max(np.abs(want), axis=0), 1e-300)
     assert np.all(np.abs(r.x_fine - want) <= 1e-8 * scale)

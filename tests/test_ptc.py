@@ -48,7 +48,7 @@ def test_nominal_state_equals_desired_state_at_every_evaluation_instant(n, M, un
     assert ff.preview == (int(np.ceil(delay)) if delay else 0)
     assert ff.t[0] == -ff.preview and ff.u0.shape == (12 + ff.preview, n * M)
     te = ff.t_eval.reshape(-1)
-    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], times=te)
     want = desired_state(plant, traj, te)
     scale = np.max(np.abs(want), axis=0)
     assert np.all(np.abs(r.x_fine - want) <= 1e-9 * scale), np.max(np.abs(r.x_fine - want) / scale)
@@ -96,7 +96,7 @@ def test_command_response_is_one_at_all_frequencies(delay):
         # instants t_i + tau: the frame instants of the plant-side grid (nu_M = 1)
         te = ff.t + delay
         r = open_loop_response(
-            ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te
+            ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], times=te
         )
         np.testing.assert_allclose(r.y_fine, traj(te), rtol=0, atol=1e-9)
         if delay == 0.0:

@@ -84,9 +84,9 @@ def test_batch_equals_individual_runs_and_t_eval_matches_grid():
         one = open_loop_response(L, U[b], initial_state=x0[b], fine=4)
         np.testing.assert_allclose(batch.x_fine[b], one.x_fine, rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(batch.y[b], one.y, rtol=1e-13, atol=1e-15)
-    te = open_loop_response(L, U[0], initial_state=x0[0], t_eval=batch.t_fine[::3])
+    te = open_loop_response(L, U[0], initial_state=x0[0], times=batch.t_fine[::3])
     np.testing.assert_allclose(te.x_fine, batch.x_fine[0, ::3], rtol=1e-12, atol=1e-14)
-    end = open_loop_response(L, U[0], initial_state=x0[0], t_eval=[5.0])
+    end = open_loop_response(L, U[0], initial_state=x0[0], times=[5.0])
     np.testing.assert_allclose(end.x_fine[0], batch.final_state[0, :2], rtol=1e-12, atol=1e-14)
 
 
@@ -114,9 +114,9 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match=r"fine must be an integer >= 1; got 0"):
         open_loop_response(L, np.zeros((2, 2)), fine=0)
     with pytest.raises(
-        ValueError, match=r"t_eval must lie in \[t0, t0 \+ frames T_f \+ tau\] = \[0, 2\] s"
+        ValueError, match=r"times must lie in \[t0, t0 \+ frames T_f \+ tau\] = \[0, 2\] s"
     ):
-        open_loop_response(L, np.zeros((2, 2)), t_eval=[3.0])
+        open_loop_response(L, np.zeros((2, 2)), times=[3.0])
     with pytest.raises(
         TypeError, match=r"lifted must be a multirate.LiftedPlant \(use multirate.lift"
     ):

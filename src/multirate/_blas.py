@@ -1,6 +1,6 @@
 """Single-threaded BLAS around the many tiny ``scipy.linalg`` calls of the library.
 
-The matrix exponentials of :mod:`multirate.discretize` are of order ``n + m`` (about
+The matrix exponentials of :mod:`multirate.models.discretize` are of order ``n + m`` (about
 ten), where BLAS threads only cost. They also hurt what follows: with the pip wheels,
 numpy and scipy each bring their own OpenBLAS, and the idle threads of scipy's pool
 keep spinning after a threaded call, competing with numpy's threads for the cores.

@@ -47,14 +47,14 @@ def _runout_loop(
 
     The measurement is ``y - d``; ``pe = H_w w - d`` is the position error.
     """
-    H_w = np.concatenate([loop.H, np.zeros(loop.controller.nstates)])
+    H_w = np.concatenate([loop.H, np.zeros(loop.feedback.nstates)])
     return loop.matrix(), -loop.measurement_gain(), H_w
 
 
 def _open_loop(L: LiftedPlant, loop: FrameLoop, f: NDArray[np.float64]) -> NDArray[np.complex128]:
     """``-P[z] spread C2[z]`` at the frequencies ``f`` (Hz), the standard negative-feedback sign."""
     P = frequency_response_hz(L.to_control(), f)
-    C = frequency_response_hz(loop.controller, f)
+    C = frequency_response_hz(loop.feedback, f)
     with np.errstate(divide="ignore", invalid="ignore"):
         return -np.einsum("fij,jk,fkl->f", P, loop.spread, C)
 
@@ -278,8 +278,8 @@ def sinusoidal_steady_state(
     A_cl, b, _ = _runout_loop(loop)
     if loop.spectral_radius() >= 1.0:
         raise ValueError("the loop is not stable: a steady state does not exist")
-    n_z, q = L.n_z, loop.controller.nstates
-    SD, SC = loop.spread @ loop.controller.D, loop.spread @ loop.controller.C
+    n_z, q = L.n_z, loop.feedback.nstates
+    SD, SC = loop.spread @ loop.feedback.D, loop.spread @ loop.feedback.C
     z1 = np.exp(1j * 2 * np.pi * f * T)
     W = np.linalg.solve(z1 * np.eye(n_z + q) - A_cl, b * a)
     Z, Q = W[:n_z], W[n_z:]

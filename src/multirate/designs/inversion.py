@@ -27,13 +27,7 @@ from ..models.plant import Plant, PlantLike, as_plant
 from ..signals.generator import LTIGenerator
 from ..signals.trajectory import Trajectory
 
-__all__ = [
-    "StableInverse",
-    "desired_state",
-    "observability_for_output_derivatives",
-    "relative_degree",
-    "stable_inverse",
-]
+__all__ = ["StableInverse", "desired_state", "relative_degree", "stable_inverse"]
 
 #: One decoupled part of the zero dynamics: ``(Q, W, Pi, pi, stable)`` (see ``_decouple``).
 _Part = tuple[

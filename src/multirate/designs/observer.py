@@ -19,7 +19,7 @@ from .._validation import as_matrix, fmt, readonly
 if TYPE_CHECKING:
     import control
 
-__all__ = ["GopinathObserver", "gopinath_observer", "observer_controller", "place"]
+__all__ = ["GopinathObserver", "gopinath_observer"]
 
 
 @dataclass(frozen=True, eq=False)

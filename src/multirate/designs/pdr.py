@@ -22,7 +22,7 @@ from .poles import MatchContinuous, PlaceFramePoles, checked_regulator, default_
 if TYPE_CHECKING:
     import control
 
-__all__ = ["DisturbanceRejectionController", "design_pdr", "min_norm_place"]
+__all__ = ["DisturbanceRejectionController", "design_pdr"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,7 +204,7 @@ def design_pdr(
     the controller is exactly eq. (34).
 
     *Defaults.* For the paper's HDD (``K/s^2``, T_s = 138.54 us, T_d = 76.7 us) they give
-    an open-loop crossover of 486 Hz with 39 deg phase margin for model (A) and 458 Hz
+    an open-loop crossover of 483 Hz with 39 deg phase margin for model (A) and 455 Hz
     with 40 deg for model (B), for N = 2 and 4 alike (the frame-rate loop is the same;
     N changes the inter-sample response). They were chosen by a sweep over regulator
     bandwidth and observer speeds for a crossover near the paper's 500 Hz.

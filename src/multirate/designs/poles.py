@@ -15,14 +15,7 @@ from numpy.typing import NDArray
 
 from .._validation import fmt, readonly
 
-__all__ = [
-    "MatchContinuous",
-    "PlaceFramePoles",
-    "butterworth_poles",
-    "checked_regulator",
-    "default_observer_poles",
-    "default_regulator",
-]
+__all__ = ["MatchContinuous", "PlaceFramePoles"]
 
 # Default poles (see design_pdr): a critically damped regulator at this fraction of the
 # frame rate (397 Hz for the HDD's T_s = 138.54 us), n - 1 observer poles this much

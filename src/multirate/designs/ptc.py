@@ -40,7 +40,8 @@ class PTCFeedforward(Feedforward):
     u0 : ndarray, shape (F, N)
         Plant inputs; ``u0[i, j-1]`` is issued at ``t_i + mu_{j-1} T_f``.
     y0 : ndarray, shape (F,)
-        Nominal sampled output ``y(t_i)``: feed ``e = y0 - y`` to the feedback.
+        Nominal sampled output ``y(t_i)``: the feedback sees ``y_meas - y0``
+        (``u = u0 + C2 (y_meas - y0)``).
     r : ndarray, shape (F, n M)
         The stacked references ``x~*[i]`` (desired state at the evaluation instants).
     t_eval : ndarray, shape (F, M)
@@ -243,9 +244,7 @@ class PerfectTrackingController:
         xi = xs[: t.size]  # x*(t_i + tau)
         r = xs[t.size :].reshape(t.size, M * n)
         u0 = xi @ self.F.T + r @ self.K.T
-        # nominal sampled output: the plant coasts into x*(t_first + tau), no inputs in flight
-        z0 = np.zeros(L.n_z)
-        z0[:n] = scipy.linalg.expm(-L.plant.A * tau) @ xi[0]
+        z0 = _rest_state(L, xi[0])
         zs, _ = propagate(L.frame_A, L.frame_B, z0, u0)
         y0 = zs @ L.frame_C[0] + u0 @ L.frame_D[0]
         return PTCFeedforward(
@@ -319,6 +318,33 @@ class PerfectTrackingController:
     def __repr__(self) -> str:
         L = self.lifted
         return f"PerfectTrackingController(n={L.n}, N={L.N}, M={L.M}, delay={L.delay!r})"
+
+
+def _rest_state(L: LiftedPlant, x_rest: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Frame-rate state ``z`` at the first frame: the plant at rest in ``x_rest``.
+
+    At rest means ``A x + b u = 0`` with the rest input ``u`` held, so the inputs still in
+    flight are ``u`` too. A desired state that is not an equilibrium (possible only for a
+    user's own ``x*(t)``) is reached by coasting for ``tau`` with no input in flight.
+    """
+    n, A, b = L.n, L.plant.A, L.plant.B
+    z0 = np.zeros(L.n_z)
+    z0[:n] = x_rest
+    u_rest = np.linalg.lstsq(b, -A @ x_rest, rcond=None)[0]
+    resid = float(np.linalg.norm(A @ x_rest + b @ u_rest))
+    if resid <= 1e-9 * float(np.abs(A) @ np.abs(x_rest) @ np.ones(n) + 1e-300):
+        z0[n:] = u_rest[0]
+        return z0
+    with np.errstate(over="ignore", invalid="ignore"):
+        back = scipy.linalg.expm(-A * L.delay) @ x_rest
+    if not np.all(np.isfinite(back)):
+        raise ValueError(
+            "the desired state at the first frame is not a rest state of the plant and cannot "
+            f"be reached by coasting for the {L.delay:g} s delay (e^(-A tau) overflows); start "
+            "the trajectory from an equilibrium (e.g. at rest at zero)"
+        )
+    z0[:n] = back
+    return z0
 
 
 def design_ptc(plant: PlantLike, timing: FrameTiming) -> PerfectTrackingController:

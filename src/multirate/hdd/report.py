@@ -181,9 +181,9 @@ def _results(rep: Reproduction) -> dict[str, Any]:
                     "seek_tolerance_trk": hdd.SEEK_TOLERANCE,
                 },
                 "feedback": {
-                    "crossover_hz": rep.feedback.crossover_hz,
-                    "phase_margin_deg": rep.feedback.phase_margin_deg,
-                    "gain_margin_db": rep.feedback.gain_margin_db,
+                    "crossover_hz": rep.pi_lead.crossover_hz,
+                    "phase_margin_deg": rep.pi_lead.phase_margin_deg,
+                    "gain_margin_db": rep.pi_lead.gain_margin_db,
                 },
                 "table3": table3_dict(rep),
                 "noise_free_seek_Ts": {
@@ -450,7 +450,7 @@ def _differences_section(rep: Reproduction) -> str:
         for q in fd.quantization
     )
     zeros = ", ".join(f"{z:.2f}" for z in fd.zpetc_zeros_kept) or "none"
-    fb = rep.feedback
+    fb = rep.pi_lead
     return f"""<h2>Where and why the simulation differs from the paper</h2>
 <ul>
 <li><b>Simulation, not experiment.</b> The paper's Table 3 averages {hdd.PAPER_SEEKS} seeks on a

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import NDArray
 
@@ -49,8 +49,11 @@ from ..signals.exogenous import sinusoid
 from ..simulation.metrics import seek_time, settling_time
 from ..simulation.response import open_loop_response
 from ..simulation.results import SimulationResult
-from ..simulation.simulate import Disturbances, simulate
+from ..simulation.simulator import Disturbances, simulate
 from . import drive as hdd
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "METHODS",
@@ -450,7 +453,7 @@ class Reproduction:
     Attributes
     ----------
     config : ReproduceConfig
-    feedback : PILeadController
+    pi_lead : PILeadController
         Seeking-mode feedback of PTC and ZPETC.
     ptc, ptc_resonance : PerfectTrackingController
         On the rigid-body model (the paper's) and on the resonant model.
@@ -474,7 +477,7 @@ class Reproduction:
     """
 
     config: ReproduceConfig
-    feedback: PILeadController
+    pi_lead: PILeadController
     ptc: PerfectTrackingController
     ptc_resonance: PerfectTrackingController
     zpetc: ZeroPhaseController
@@ -509,7 +512,7 @@ class Reproduction:
 # ---------------------------------------------------------------------- designs
 @dataclass(frozen=True, eq=False)
 class _Designs:
-    feedback: PILeadController
+    pi_lead: PILeadController
     ptc: PerfectTrackingController
     ptc_resonance: PerfectTrackingController
     zpetc: ZeroPhaseController
@@ -521,7 +524,7 @@ class _Designs:
 def _designs(cfg: ReproduceConfig) -> _Designs:
     T = hdd.SAMPLING_PERIOD
     nominal = hdd.nominal_plant()
-    feedback = design_pi_lead(
+    pi_lead = design_pi_lead(
         nominal,
         T,
         crossover_hz=cfg.feedback_crossover_hz,
@@ -529,7 +532,7 @@ def _designs(cfg: ReproduceConfig) -> _Designs:
     )
     ptc = design_ptc(nominal, hdd.timing())
     zp = design_zpetc(nominal, T)
-    settling = design_settling_control(nominal, T, feedback.feedback)
+    settling = design_settling_control(nominal, T, pi_lead.feedback)
     # beyond the paper: PTC designed on the 4th-order model with the (nominal) resonance,
     # by exact stable inversion, within the drive's N = 4 (so M = N / n = 1); without a
     # resonance the true model is the rigid body (M = 2, the paper's design)
@@ -546,7 +549,7 @@ def _designs(cfg: ReproduceConfig) -> _Designs:
             settling.feedforward(cond.amplitude, cfg.seek_frames),
             hdd.timing(inputs=1),
         )
-    return _Designs(feedback, ptc, ptc_res, zp, settling, seeks)
+    return _Designs(pi_lead, ptc, ptc_res, zp, settling, seeks)
 
 
 # ---------------------------------------------------------------------- seeking
@@ -564,7 +567,7 @@ def _seek_batch(
         plants,
         timing,
         feedforward=ff,
-        feedback=designs.feedback.feedback,
+        feedback=designs.pi_lead.feedback,
         reference=cond.trajectory(),
         disturbances=Disturbances(noise_std=noise),
         seed=rng,
@@ -646,7 +649,7 @@ def _example_seeks(designs: _Designs, cfg: ReproduceConfig) -> dict[str, Simulat
             hdd.actual_plant(**cfg.resonance),
             timing,
             feedforward=ff,
-            feedback=designs.feedback.feedback,
+            feedback=designs.pi_lead.feedback,
             reference=hdd.CONDITIONS["A"].trajectory(),
             fine=cfg.points_per_frame // timing.N,
         )
@@ -681,7 +684,7 @@ def _ptc_tracking_error(ptc: PerfectTrackingController, cfg: ReproduceConfig) ->
     traj = hdd.CONDITIONS["A"].trajectory()
     ff = ptc.feedforward(traj, cfg.seek_frames)
     te = ff.t_eval.reshape(-1)
-    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], t_eval=te)
+    r = open_loop_response(ptc.lifted, ff.u0, initial_state=ff.initial_state, t0=ff.t[0], times=te)
     x_star = desired_state(ptc.lifted.plant, traj, te)
     return float(np.max(np.abs(r.x_fine[:, 0] - x_star[:, 0])))
 
@@ -892,7 +895,7 @@ def reproduce(
     sensitivity = _sensitivity(designs, cfg, progress)
     return Reproduction(
         config=cfg,
-        feedback=designs.feedback,
+        pi_lead=designs.pi_lead,
         ptc=designs.ptc,
         ptc_resonance=designs.ptc_resonance,
         zpetc=designs.zpetc,

@@ -19,7 +19,7 @@ from .systems import DiscreteLike, as_discrete
 if TYPE_CHECKING:
     import control
 
-__all__ = ["FrameLoop", "frame_feedback"]
+__all__: list[str] = []  # the loop algebra of the library's own modules
 
 
 def frame_feedback(
@@ -40,7 +40,7 @@ def frame_feedback(
 
     Returns
     -------
-    controller : control.StateSpace
+    feedback : control.StateSpace
     spread : ndarray, shape (N, 1) or (N, N)
         ``u = spread @ (controller output)``: a one-output (single-rate) controller
         drives all inputs (``ones((N, 1))``, its output held over the frame).
@@ -69,7 +69,7 @@ class FrameLoop:
     Phi, Gam, H : ndarray
         Frame-rate plant: ``z[i+1] = Phi z + Gam u``, ``y = H z``; shapes (..., n_z, n_z),
         (..., n_z, N), (..., n_z).
-    controller : control.StateSpace
+    feedback : control.StateSpace
         ``q[i+1] = A_c q + B_c m``, output ``C_c q + D_c m`` (paper sign).
     spread : ndarray, shape (N, outputs)
         See :func:`frame_feedback`.
@@ -80,13 +80,13 @@ class FrameLoop:
     Phi: NDArray[np.float64]
     Gam: NDArray[np.float64]
     H: NDArray[np.float64]
-    controller: control.StateSpace
+    feedback: control.StateSpace
     spread: NDArray[np.float64]
     Gd: NDArray[np.float64] | None = None
 
     def matrix(self) -> NDArray[np.float64]:
         """State matrix ``A_cl`` of ``w = [z; q]``, shape (..., n_z + q, n_z + q)."""
-        Phi, Gam, H, c, S = self.Phi, self.Gam, self.H, self.controller, self.spread
+        Phi, Gam, H, c, S = self.Phi, self.Gam, self.H, self.feedback, self.spread
         n_z, q = Phi.shape[-1], c.nstates
         A_cl = np.zeros((*Phi.shape[:-2], n_z + q, n_z + q))
         A_cl[..., :n_z, :n_z] = Phi + Gam @ (S @ c.D) @ H[..., None, :]
@@ -103,7 +103,7 @@ class FrameLoop:
         ndarray, shape (..., n_z + q)
             Runout ``d`` enters as the offset ``-d``.
         """
-        Gam, c = self.Gam, self.controller
+        Gam, c = self.Gam, self.feedback
         return np.concatenate(
             [
                 (Gam @ (self.spread @ c.D))[..., 0],

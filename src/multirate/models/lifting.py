@@ -20,7 +20,7 @@ from .timing import FrameTiming, as_timing
 if TYPE_CHECKING:
     import control
 
-__all__ = ["LiftedPlant", "checked_inverse", "lift", "scaled_condition"]
+__all__ = ["LiftedPlant", "lift", "scaled_condition"]
 
 # A delayed input whose effect ends within this fraction of a frame after the frame
 # instant carries no state (guards against rounding when tau is a multiple of T_f/N).

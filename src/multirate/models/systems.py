@@ -24,7 +24,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DiscreteLike",
-    "as_discrete",
     "fir",
     "frequency_response_hz",
     "static_gain",

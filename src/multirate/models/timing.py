@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from .._validation import as_vector, check_integer, check_scalar, fmt, readonly
 
-__all__ = ["FrameTiming", "as_timing"]
+__all__ = ["FrameTiming"]
 
 _EPS = 1e-12
 
@@ -141,13 +141,13 @@ class FrameTiming:
         """Offsets ``nu_k T_f`` (s) of the evaluation instants from the frame's reference."""
         return readonly(self.nu * self.period)
 
-    def fine_offsets(self, points_per_input: int) -> NDArray[np.float64]:
+    def fine_offsets(self, fine: int) -> NDArray[np.float64]:
         """Offsets (s) from the frame instant of ``K`` equally spaced points per input interval.
 
         Parameters
         ----------
-        points_per_input : int
-            ``K >= 1``.
+        fine : int
+            ``K >= 1`` points per input interval (the ``fine`` of :func:`multirate.simulate`).
 
         Returns
         -------
@@ -161,7 +161,7 @@ class FrameTiming:
         >>> FrameTiming.uniform(1.0, inputs=2).fine_offsets(2)
         array([0.  , 0.25, 0.5 , 0.75])
         """
-        K = check_integer("fine", points_per_input, minimum=1)
+        K = check_integer("fine", fine, minimum=1)
         mu = self.mu
         q = np.arange(K) / K
         return (mu[:-1, None] + np.diff(mu)[:, None] * q[None, :]).reshape(-1) * self.period

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from math import factorial
 
 import numpy as np
+import scipy.linalg
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, make_interp_spline
@@ -186,10 +187,11 @@ class GeneratorTrajectory(Trajectory):
     :func:`reference_model_trajectory` (a step through a reference model), or from any
     :class:`~multirate.signals.LTIGenerator` signal.
 
-    Attributes
+    Parameters
     ----------
-    generator : LTIGenerator
-        With its initial state (the state at ``start``).
+    source : LTIGenerator
+        With its initial state (the state at ``start``); also available as
+        ``generator``.
     start : float
     smoothness : int
         Derivatives continuous at ``start``: one less than the first ``k >= 1`` with
@@ -208,17 +210,18 @@ class GeneratorTrajectory(Trajectory):
             )
         object.__setattr__(self, "start", check_scalar("start", self.start, unit="s"))
         g = self.source
-        assert g.initial_state is not None
         q = g.order
+        # y*^(k) is continuous at start iff y*^(k)(start+) = 0; "zero" relative to the size
+        # that derivative takes along the trajectory (free of units and of the realization)
+        eig = np.abs(np.linalg.eigvals(g.A)) if q else np.zeros(0)
+        scale = 1.0 / float(eig.max()) if eig.size and eig.max() > 0 else 1.0
+        grid = np.concatenate([[0.0], scale * np.geomspace(1e-3, 1e3, 61)])
+        d = np.abs(g.derivatives(grid, q)) if q else np.zeros((1, grid.size))
         smooth = q
-        row = g.c @ g.A if q else g.c
-        x0 = g.initial_state
         for k in range(1, q + 1):
-            # nonzero unless the terms cancel (to rounding): a test free of units and scaling
-            if abs(float(row @ x0)) > 1e-12 * float(np.abs(row) @ np.abs(x0)):
+            if d[k, 0] > 1e-9 * float(d[k].max()):
                 smooth = k - 1
                 break
-            row = row @ g.A
         object.__setattr__(self, "smoothness", smooth)
 
     @property
@@ -288,6 +291,10 @@ def reference_model_trajectory(
     c = np.concatenate([plant.C[0], [0.0]])
     x0 = np.zeros(n + 1)
     x0[n] = a
+    # balance (an exact diagonal similarity): a companion form at servo time scales has
+    # entries up to 1e17, which the Sylvester solves of stable inversion cannot take
+    _, (d, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    A, c, x0 = A * d[None, :] / d[:, None] + 0.0, c * d + 0.0, x0 / d
     return GeneratorTrajectory(LTIGenerator(A, c, x0, "reference model"), start)
 
 

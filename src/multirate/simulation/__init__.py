@@ -10,7 +10,7 @@
 from . import metrics
 from .response import open_loop_response
 from .results import OpenLoopResponse, SimulationResult
-from .simulate import Actuator, Disturbances, UnstableLoopWarning, simulate
+from .simulator import Actuator, Disturbances, UnstableLoopWarning, simulate
 
 __all__ = [
     "Actuator",

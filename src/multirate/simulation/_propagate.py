@@ -41,7 +41,7 @@ def run_linear(
     y : ndarray, shape (n_frames, R)
         The sampled output ``H z[i]``.
     """
-    Phi, Gam, H, ctrl, spread = loop.Phi, loop.Gam, loop.H, loop.controller, loop.spread
+    Phi, Gam, H, ctrl, spread = loop.Phi, loop.Gam, loop.H, loop.feedback, loop.spread
     n_z, q, N = Phi.shape[-1], ctrl.nstates, Gam.shape[-1]
     nw, n_frames = n_z + q, U0.shape[-2]
     R = batch[0] if batch else 1
@@ -93,7 +93,7 @@ def run_stepwise(
 
     Returns the frame vectors ``[z; u]`` and ``y`` as :func:`run_linear` does.
     """
-    Phi, Gam, H, ctrl, spread = loop.Phi, loop.Gam, loop.H, loop.controller, loop.spread
+    Phi, Gam, H, ctrl, spread = loop.Phi, loop.Gam, loop.H, loop.feedback, loop.spread
     n_frames, N, n_z = U0.shape[-2], Gam.shape[-1], Phi.shape[-1]
     spread_C, spread_D = spread @ np.asarray(ctrl.C), spread @ np.asarray(ctrl.D)
     V = np.empty((*batch, n_frames, n_z + N))

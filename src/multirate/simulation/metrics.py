@@ -52,7 +52,7 @@ def settling_time(
     ndarray, shape (...)
         The first instant of the record from which every later value (from ``start``
         on) is inside the band, minus ``start``; ``nan`` where the last value is
-        still outside (not settled within the record).
+        still outside (not settled within the record) or the record is not finite.
 
     Examples
     --------
@@ -69,7 +69,7 @@ def settling_time(
     tol = check_scalar("tolerance", tolerance, positive=True)
     keep = tt >= start
     tk, rk = tt[keep], rem[..., keep]
-    outside = np.abs(rk) >= tol
+    outside = ~(np.abs(rk) < tol)  # NaN or inf (a diverged run) is never inside
     # index of the last violation; settled from the next instant on
     rev = outside[..., ::-1]
     any_out = rev.any(axis=-1)

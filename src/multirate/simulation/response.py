@@ -20,7 +20,7 @@ def open_loop_response(
     initial_state: ArrayLike | None = None,
     t0: float = 0.0,
     fine: int | None = 10,
-    t_eval: ArrayLike | None = None,
+    times: ArrayLike | None = None,
 ) -> OpenLoopResponse:
     """Exact response of the lifted plant to frames of ``N`` held inputs.
 
@@ -28,7 +28,7 @@ def open_loop_response(
     ----------
     lifted : LiftedPlant
         From :func:`multirate.lift`; its matrix exponentials are reused.
-    u : array_like, shape (..., F, N)
+    u : array_like, shape (..., frames, N)
         Input frames; ``u[..., i, j-1]`` is issued at ``t0 + (i + mu_{j-1}) T_f`` and
         reaches the plant ``tau`` later. Leading dimensions are independent runs.
     initial_state : array_like, shape (..., n) or (..., n_z), optional
@@ -40,9 +40,9 @@ def open_loop_response(
         Time of the first frame instant (s); may be negative (preview frames).
     fine : int or None, optional
         Points per input interval on the fine grid (default 10). Ignored if
-        ``t_eval`` is given.
-    t_eval : array_like, optional
-        Instants (s) in ``[t0, t0 + F T_f + tau]`` at which to evaluate instead of the
+        ``times`` is given.
+    times : array_like, optional
+        Instants (s) in ``[t0, t0 + frames T_f + tau]`` at which to evaluate instead of the
         regular fine grid (the state until ``tau`` after the last frame depends only
         on the given inputs).
 
@@ -89,24 +89,24 @@ def open_loop_response(
         raise ValueError("u must contain only finite numbers; got NaN or inf")
     t0 = check_scalar("t0", t0, unit="s")
     z0 = _initial_state(initial_state, n, n_z, U.shape[:-2])
-    T, F = lifted.period, U.shape[-2]
+    T, n_frames = lifted.period, U.shape[-2]
 
     zs, z_end = propagate(lifted.frame_A, lifted.frame_B, z0, U)
-    t = t0 + T * np.arange(F, dtype=np.float64)
+    t = t0 + T * np.arange(n_frames, dtype=np.float64)
     x = zs[..., :n]
     y = zs @ lifted.frame_C[0] + U @ lifted.frame_D[0]
 
-    v = np.concatenate([zs, U], axis=-1)  # (..., F, n_z + N)
-    if t_eval is not None:
-        te = as_vector("t_eval", t_eval)
+    v = np.concatenate([zs, U], axis=-1)  # (..., frames, n_z + N)
+    if times is not None:
+        te = as_vector("times", times)
         rel = te - t0
-        t_hi = F * T + lifted.delay  # the last frame's inputs fix the state until then
+        t_hi = n_frames * T + lifted.delay  # the last frame's inputs fix the state until then
         if np.any(rel < -1e-12 * T) or np.any(rel > t_hi + 1e-12 * T):
             raise ValueError(
-                f"t_eval must lie in [t0, t0 + frames T_f + tau] = [{t0:.6g}, {t0 + t_hi:.6g}]"
+                f"times must lie in [t0, t0 + frames T_f + tau] = [{t0:.6g}, {t0 + t_hi:.6g}]"
                 f" s; got {fmt(te)}"
             )
-        idx = np.clip(np.floor(rel / T).astype(int), 0, F - 1)
+        idx = np.clip(np.floor(rel / T).astype(int), 0, n_frames - 1)
         s = np.clip(rel - idx * T, 0.0, T + lifted.delay)
         psi = lifted.state_map(s)
         out = lifted.output_map(s)
@@ -116,12 +116,14 @@ def open_loop_response(
         t_fine = te
     else:
         if fine is None:
-            raise ValueError("fine must be an integer >= 1 when t_eval is not given; got None")
+            raise ValueError("fine must be an integer >= 1 when times is not given; got None")
         s = lifted.timing.fine_offsets(fine)
         psi = lifted.state_map(s)
         out = lifted.output_map(s)
-        x_fine = np.einsum("...fb,kab->...fka", v, psi).reshape(*v.shape[:-2], F * s.size, n)
-        y_fine = np.einsum("...fb,kb->...fk", v, out[:, 0, :]).reshape(*v.shape[:-2], F * s.size)
+        x_fine = np.einsum("...fb,kab->...fka", v, psi).reshape(*v.shape[:-2], n_frames * s.size, n)
+        y_fine = np.einsum("...fb,kb->...fk", v, out[:, 0, :]).reshape(
+            *v.shape[:-2], n_frames * s.size
+        )
         t_fine = (t[:, None] + s[None, :]).reshape(-1)
 
     return OpenLoopResponse(

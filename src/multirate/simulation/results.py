@@ -8,7 +8,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["OpenLoopResponse", "SimulationResult", "frozen"]
+__all__ = ["OpenLoopResponse", "SimulationResult"]
 
 
 def frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -144,6 +144,19 @@ class SimulationResult:
         if v is None or fmap is None:
             return frozen(np.zeros((*batch, 0, n)))
         return frozen((v @ fmap).reshape(*batch, self.t_fine.size, n))
+
+    @property
+    def diverged(self) -> bool | NDArray[np.bool_]:
+        """Per run (or for the one run): whether the signals left the finite numbers.
+
+        A diverged run (an unstable loop that overflowed) has inf or NaN samples; the
+        metrics of :mod:`multirate.metrics` return NaN for it, never a number.
+        """
+        bad = ~np.all(np.isfinite(self.y), axis=-1)
+        if np.ndim(bad) == 0:
+            return bool(bad)
+        bad.setflags(write=False)
+        return bad
 
     @property
     def runs(self) -> int | None:

@@ -47,11 +47,11 @@ class FeedforwardLike(Protocol):
 
     @property
     def u0(self) -> ArrayLike:
-        """Inputs, shape (F, N) or (R, F, N)."""
+        """Inputs, shape (frames, N) or (R, frames, N)."""
 
     @property
     def y0(self) -> ArrayLike:
-        """Nominal output, shape (F,) or (R, F)."""
+        """Nominal output, shape (frames,) or (R, frames)."""
 
 
 # From this many numbers per frame (runs x frame-vector length) on, the fine grid is one
@@ -74,7 +74,7 @@ class Disturbances:
         ``d_u``: the plant input is ``u(t - tau) - d_u(t)`` (eq. 19; the disturbance is
         not delayed). A signal (:func:`multirate.signals.sinusoid` and friends, an
         ``LTIGenerator`` with an initial state) is simulated exactly by appending its
-        generator to the plant state. An array of shape (F, N) or (R, F, N) is held on
+        generator to the plant state. An array of shape (frames, N) or (R, frames, N) is held on
         the input intervals ``[mu_{j-1}, mu_j)`` of each frame (e.g. sampled force
         noise), also exact.
     output : LTIGenerator or callable, optional
@@ -85,7 +85,7 @@ class Disturbances:
         Standard deviation of white measurement noise added at the samples
         (seeded by ``seed`` of :func:`simulate`).
     noise : array_like, optional
-        Explicit noise samples, shape (F,) or (R, F); overrides ``noise_std``.
+        Explicit noise samples, shape (frames,) or (R, frames); overrides ``noise_std``.
     """
 
     input: LTIGenerator | ArrayLike | None = None
@@ -233,8 +233,8 @@ def _feedforward(
     if feedforward is None:
         if frames is None:
             raise ValueError("frames is required when no feedforward is given")
-        F = check_integer("frames", frames, minimum=1)
-        return _FeedforwardArrays(0.0, F, np.zeros((F, N)), np.zeros(F), None)
+        n_frames = check_integer("frames", frames, minimum=1)
+        return _FeedforwardArrays(0.0, n_frames, np.zeros((n_frames, N)), np.zeros(n_frames), None)
     try:
         t_ff = np.asarray(feedforward.t, dtype=float).reshape(-1)
         u0, y0 = feedforward.u0, feedforward.y0
@@ -243,20 +243,22 @@ def _feedforward(
             "feedforward must have attributes t, u0 and y0 (e.g. a multirate Feedforward); got "
             f"{type(feedforward).__name__}"
         ) from None
-    F = t_ff.size
-    if F < 1:
+    n_frames = t_ff.size
+    if n_frames < 1:
         raise ValueError("feedforward has no frames")
-    if frames is not None and check_integer("frames", frames, minimum=1) != F:
-        raise ValueError(f"frames = {frames} does not match the feedforward's {F} frames")
-    if F > 1 and not np.allclose(np.diff(t_ff), T, rtol=1e-9, atol=0):
+    if frames is not None and check_integer("frames", frames, minimum=1) != n_frames:
+        raise ValueError(f"frames = {frames} does not match the feedforward's {n_frames} frames")
+    if n_frames > 1 and not np.allclose(np.diff(t_ff), T, rtol=1e-9, atol=0):
         raise ValueError(
             f"feedforward frames must be spaced by the frame period {T:.6g} s; got spacing "
             f"{fmt(np.unique(np.round(np.diff(t_ff), 15)))} s"
         )
-    U0 = runs.array("feedforward u0", u0, (F, N), f"with N = {N} (timing.N)")
-    Y0 = runs.array("feedforward y0", y0, (F,), "")
+    U0 = runs.array("feedforward u0", u0, (n_frames, N), f"with N = {N} (timing.N)")
+    Y0 = runs.array("feedforward y0", y0, (n_frames,), "")
     q0 = getattr(feedforward, "initial_feedback_state", None)
-    return _FeedforwardArrays(float(t_ff[0]), F, U0, Y0, None if q0 is None else np.asarray(q0))
+    return _FeedforwardArrays(
+        float(t_ff[0]), n_frames, U0, Y0, None if q0 is None else np.asarray(q0)
+    )
 
 
 def _initial(
@@ -437,21 +439,21 @@ def simulate(
     plants = _plants(plant, counter)
     n = plants[0].order
     ff = _feedforward(feedforward, frames, t_, counter)
-    F, t0 = ff.frames, ff.t0
+    n_frames, t0 = ff.frames, ff.t0
     generator = None
     held = None
     if isinstance(dist.input, LTIGenerator):
         generator = dist.input
     elif dist.input is not None:
-        held = counter.array("input disturbance", dist.input, (F, N), "(held per input)")
-    noise = None if dist.noise is None else counter.array("noise", dist.noise, (F,), "")
+        held = counter.array("input disturbance", dist.input, (n_frames, N), "(held per input)")
+    noise = None if dist.noise is None else counter.array("noise", dist.noise, (n_frames,), "")
     if runs is not None:
         counter.add("runs", check_integer("runs", runs, minimum=1))
     batch = counter.batch()
     if noise is None and dist.noise_std > 0:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        noise = dist.noise_std * rng.standard_normal((*batch, F))
-    t = t0 + T * np.arange(F, dtype=np.float64)
+        noise = dist.noise_std * rng.standard_normal((*batch, n_frames))
+    t = t0 + T * np.arange(n_frames, dtype=np.float64)
 
     # ------------------------------------------------ set-up: models and the loop
     lifted = [lift(p if generator is None else augment(p, generator), t_) for p in plants]
@@ -484,18 +486,32 @@ def simulate(
     )
 
     # ------------------------------------------------ the frame-rate loop
-    dy = np.zeros(F) if dist.output is None else _eval_signal(dist.output, t, "output disturbance")
+    dy = (
+        np.zeros(n_frames)
+        if dist.output is None
+        else _eval_signal(dist.output, t, "output disturbance")
+    )
     # controller input m[i] = H z[i] + m_bar[i]; u[i] = U0[i] + spread (C_c q[i] + D_c m[i])
-    m_bar = -dy - ff.y0 if noise is None else noise - dy - ff.y0  # (..., F)
-    dU = None if held is None else np.broadcast_to(held, (*batch, F, N))
-    if act.is_linear:
-        V_last, y_last = run_linear(loop, ff.u0, m_bar, dU, z0, q0, batch)
-    else:
-        V_last, y_last = run_stepwise(loop, ff.u0, m_bar, dU, z0, q0, batch, act.apply)
+    m_bar = -dy - ff.y0 if noise is None else noise - dy - ff.y0  # (..., frames)
+    dU = None if held is None else np.broadcast_to(held, (*batch, n_frames, N))
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging loop is flagged below
+        if act.is_linear:
+            V_last, y_last = run_linear(loop, ff.u0, m_bar, dU, z0, q0, batch)
+        else:
+            V_last, y_last = run_stepwise(loop, ff.u0, m_bar, dU, z0, q0, batch, act.apply)
+    finite = np.all(np.isfinite(y_last), axis=0)
+    if not np.all(finite):
+        warnings.warn(
+            UnstableLoopWarning(
+                f"{int(np.sum(~finite))} of {finite.size} runs diverged to inf or NaN "
+                "(result.diverged marks them; metrics give NaN for them, never a number)"
+            ),
+            stacklevel=2,
+        )
     V, y = runs_first(V_last, batch), runs_first(y_last, batch)  # views, runs first
     zs, U = V[..., :n_z], V[..., n_z:]
     noise_term = 0.0 if noise is None else noise
-    y_ref = np.zeros(F) if reference is None else _eval_signal(reference, t, "reference")
+    y_ref = np.zeros(n_frames) if reference is None else _eval_signal(reference, t, "reference")
 
     # ------------------------------------------------ the fine grid
     fine_vectors = fine_map = dy_fine = ref_fine = None
@@ -504,7 +520,8 @@ def simulate(
         y_fine = np.zeros((*batch, 0))
     else:
         s = _fine_grid(lifted[0], fine, offsets)
-        fine_vectors, fine_map, y_fine = _fine_outputs(lifted, s, n, V_last, dU, batch)
+        with np.errstate(over="ignore", invalid="ignore"):
+            fine_vectors, fine_map, y_fine = _fine_outputs(lifted, s, n, V_last, dU, batch)
         t_fine = (t[:, None] + s[None, :]).reshape(-1)
         if dist.output is not None:
             dy_fine = frozen(_eval_signal(dist.output, t_fine, "output disturbance"))
@@ -562,7 +579,7 @@ def _fine_outputs(
 
     ``x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]``: one matrix for all offsets, so the
     fine grid of every frame and run is a matrix product. ``V_last`` holds the frame
-    vectors ``[z; u]`` with the runs last (F, n_z + N, R). Returns the frame vectors
+    vectors ``[z; u]`` with the runs last (frames, n_z + N, R). Returns the frame vectors
     with the runs first, the state map (for ``x_fine``) and ``y_fine``.
     """
     stack = len(lifted) > 1
@@ -571,23 +588,23 @@ def _fine_outputs(
         window = np.column_stack([np.zeros_like(s), s])
         gd = _stacked(lifted, lambda L: _held_gains(L, window)[:, :n, :])
         psi = np.concatenate([psi, gd], axis=-1)
-        F, _, R = V_last.shape
-        d_last = np.broadcast_to(runs_last(dU, 2), (F, dU.shape[-1], R))
+        n_frames, _, R = V_last.shape
+        d_last = np.broadcast_to(runs_last(dU, 2), (n_frames, dU.shape[-1], R))
         V_last = np.concatenate([V_last, d_last], axis=1)
-    F, m, R = V_last.shape
+    n_frames, m, R = V_last.shape
     Kf = s.size
     fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], m, Kf * n)
     out_map = np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])  # (..., m, K)
-    y_fine = np.empty((R, F, Kf))
+    y_fine = np.empty((R, n_frames, Kf))
     if stack or R * m < _WIDE:
         # runs first, then one product (one per run for a batch of plants)
-        vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, F, m)
+        vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, frames, m)
         np.matmul(vectors, out_map, out=y_fine)
     else:
         # many runs: one product per frame, all runs at once, straight into place
-        for i in range(F):
+        for i in range(n_frames):
             np.matmul(V_last[i].T, out_map, out=y_fine[:, i, :])
         vectors = np.moveaxis(V_last, -1, 0)
     if not batch:
         vectors, y_fine = vectors[0], y_fine[0]
-    return vectors, fine_map, y_fine.reshape(*batch, F * Kf)
+    return vectors, fine_map, y_fine.reshape(*batch, n_frames * Kf)
