@@ -138,15 +138,27 @@ def test_all_lists_only_public_defined_names(module):
 
 
 def _public_functions():
+    """Public functions, and the public methods (and ``__call__``) of public classes."""
     seen = set()
     for module in _modules():
         for name in module.__all__:
             obj = getattr(module, name)
-            if inspect.isfunction(obj) and obj.__module__ == module.__name__:
-                key = f"{module.__name__}.{name}"
+            if getattr(obj, "__module__", None) != module.__name__:
+                continue
+            found = []
+            if inspect.isfunction(obj):
+                found.append((f"{module.__name__}.{name}", obj))
+            elif inspect.isclass(obj):
+                for attr_name, attr in vars(obj).items():
+                    if attr_name.startswith("_") and attr_name != "__call__":
+                        continue
+                    fn = attr.__func__ if isinstance(attr, classmethod | staticmethod) else attr
+                    if inspect.isfunction(fn):
+                        found.append((f"{module.__name__}.{name}.{attr_name}", fn))
+            for key, fn in found:
                 if key not in seen:
                     seen.add(key)
-                    yield key, obj
+                    yield key, fn
 
 
 @pytest.mark.parametrize(("name", "fn"), list(_public_functions()), ids=lambda x: str(x))

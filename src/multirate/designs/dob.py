@@ -65,7 +65,12 @@ class SingleRateDOB:
     feedback: control.StateSpace
 
     def to_control(self) -> control.StateSpace:
-        """The feedback as ``control.StateSpace``: the same object as ``feedback``."""
+        """The feedback as ``control.StateSpace``: the same object as ``feedback``.
+
+        Returns
+        -------
+        control.StateSpace
+        """
         return self.feedback
 
 

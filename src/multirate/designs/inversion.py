@@ -103,7 +103,18 @@ class StableInverse:
         return self.trajectory.start - self.preview
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
-        """``x*(t)``, shape (len(t), n)."""
+        """The desired state at instants ``t``.
+
+        Parameters
+        ----------
+        t : array_like, shape (P,)
+            Instants (s).
+
+        Returns
+        -------
+        ndarray, shape (P, n)
+            ``x*(t)`` in the plant's coordinates.
+        """
         tt = as_vector("t", t)
         g = self._gen
         r = self.relative_degree

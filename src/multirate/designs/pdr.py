@@ -87,7 +87,12 @@ class DisturbanceRejectionController:
         return self.observer.poles
 
     def to_control(self) -> control.StateSpace:
-        """The feedback (eq. 34) as ``control.StateSpace``: the same object as ``feedback``."""
+        """The feedback (eq. 34) as ``control.StateSpace``: the same object as ``feedback``.
+
+        Returns
+        -------
+        control.StateSpace
+        """
         return self.feedback
 
     def __repr__(self) -> str:

@@ -87,7 +87,12 @@ class SeekCondition:
     cutoff_hz: float
 
     def trajectory(self) -> SeekTrajectory:
-        """The desired trajectory of eq. (36)."""
+        """The desired trajectory of eq. (36).
+
+        Returns
+        -------
+        SeekTrajectory
+        """
         return seek_trajectory(self.amplitude, self.cutoff_hz)
 
 

@@ -119,11 +119,31 @@ class LiftedPlant:
 
     # -------------------------------------------------------------- block access
     def A_tilde_k(self, k: int) -> NDArray[np.float64]:
-        """Block ``A_tilde_k`` (k = 1..M), shape (n, n)."""
+        """Block ``A_tilde_k`` of eq. (9).
+
+        Parameters
+        ----------
+        k : int
+            Evaluation instant, 1..M.
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+        """
         return self.A_tilde[self._rows(k)]
 
     def B_tilde_k(self, k: int) -> NDArray[np.float64]:
-        """Block ``B_tilde_k`` (k = 1..M), shape (n, N)."""
+        """Block ``B_tilde_k`` of eq. (11).
+
+        Parameters
+        ----------
+        k : int
+            Evaluation instant, 1..M.
+
+        Returns
+        -------
+        ndarray, shape (n, N)
+        """
         return self.B_tilde[self._rows(k)]
 
     def _rows(self, k: int) -> slice:
@@ -155,10 +175,18 @@ class LiftedPlant:
         return _state_map(self.plant, self.timing, self.past_inputs, np.minimum(s, hi))
 
     def output_map(self, offsets: ArrayLike) -> NDArray[np.float64]:
-        """Maps ``[z[i]; u[i]]`` to the plant output at ``i T_f + s``; shape (k, 1, n_z + N).
+        """Maps ``[z[i]; u[i]]`` to the plant output at ``i T_f + s``.
 
-        Includes the feedthrough ``D`` of the input acting at that instant (the
-        hold is right-continuous).
+        Parameters
+        ----------
+        offsets : array_like, shape (k,)
+            Offsets ``s`` (s) as for :meth:`state_map`.
+
+        Returns
+        -------
+        ndarray, shape (k, 1, n_z + N)
+            Includes the feedthrough ``D`` of the input acting at that instant (the hold
+            is right-continuous).
         """
         s = np.asarray(offsets, dtype=float).reshape(-1)
         psi = self.state_map(s)
@@ -186,6 +214,10 @@ class LiftedPlant:
 
     def B_tilde_inverse(self) -> NDArray[np.float64]:
         """``B_tilde^{-1}``, checked: the inverse every perfect design needs.
+
+        Returns
+        -------
+        ndarray, shape (N, n M)
 
         Raises
         ------

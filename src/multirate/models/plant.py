@@ -112,7 +112,17 @@ class Plant:
         return self.n_inputs == 1 and self.n_outputs == 1
 
     def require_siso(self, name: str = "plant") -> Plant:
-        """Return ``self``, or raise a ValueError naming the shape if not SISO."""
+        """Return ``self``, or raise a ValueError naming the shape if not SISO.
+
+        Parameters
+        ----------
+        name : str, optional
+            Parameter name for the message.
+
+        Returns
+        -------
+        Plant
+        """
         if not self.is_siso:
             raise ValueError(
                 f"{name} must be SISO (1 input, 1 output) here; got {self.n_inputs} inputs "
@@ -121,7 +131,17 @@ class Plant:
         return self
 
     def with_delay(self, delay: float) -> Plant:
-        """The same dynamics with another input delay (s)."""
+        """The same dynamics with another input delay.
+
+        Parameters
+        ----------
+        delay : float
+            Input delay (s), >= 0.
+
+        Returns
+        -------
+        Plant
+        """
         return Plant(self.A, self.B, self.C, self.D, delay=delay)
 
     # ------------------------------------------------------------- constructors

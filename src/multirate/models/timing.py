@@ -119,6 +119,10 @@ class FrameTiming:
             Input multiplicity ``N >= 1``.
         states : int, optional
             State multiplicity ``M >= 1`` (default 1).
+
+        Returns
+        -------
+        FrameTiming
         """
         n_in = check_integer("inputs", inputs, minimum=1)
         n_st = check_integer("states", states, minimum=1)
@@ -167,7 +171,17 @@ class FrameTiming:
         return (mu[:-1, None] + np.diff(mu)[:, None] * q[None, :]).reshape(-1) * self.period
 
     def with_period(self, period: float) -> FrameTiming:
-        """The same fractions ``mu``/``nu`` with another frame period."""
+        """The same fractions ``mu``/``nu`` with another frame period.
+
+        Parameters
+        ----------
+        period : float
+            Frame period (s).
+
+        Returns
+        -------
+        FrameTiming
+        """
         return FrameTiming(period, self.mu, self.nu)
 
     def __repr__(self) -> str:

@@ -191,7 +191,18 @@ class LTIGenerator:
         return _normal_schur(self.A)
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
-        """The signal ``d(t) = c x(t)`` at instants ``t`` (s), same shape as ``t``."""
+        """The signal ``d(t) = c x(t)``.
+
+        Parameters
+        ----------
+        t : array_like
+            Instants (s), any shape.
+
+        Returns
+        -------
+        ndarray
+            Same shape as ``t``.
+        """
         return self.state(t) @ self.c
 
     def derivatives(self, t: ArrayLike, order: int) -> NDArray[np.float64]:

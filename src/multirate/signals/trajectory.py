@@ -79,7 +79,18 @@ class Trajectory(ABC):
         return None
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
-        """``y*(t)``, shape (len(t),)."""
+        """The desired output.
+
+        Parameters
+        ----------
+        t : array_like, shape (P,)
+            Instants (s).
+
+        Returns
+        -------
+        ndarray, shape (P,)
+            ``y*(t)``.
+        """
         return self.derivatives(t, 0)[0]
 
 
