@@ -11,13 +11,14 @@ right after an ``expm`` and 15 ms with the ``expm`` run single-threaded.
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from functools import cache
+from functools import cache, wraps
+from typing import ParamSpec, TypeVar
 
 from threadpoolctl import ThreadpoolController
 
-__all__ = ["single_threaded_blas"]
+__all__ = ["deterministic", "single_threaded_blas"]
 
 
 @cache
@@ -40,3 +41,31 @@ def single_threaded_blas() -> Iterator[None]:
     """
     with _LOCK, _controller().limit(limits=1, user_api="blas"):
         yield
+
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def deterministic(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """Run a design function entirely on single-threaded BLAS, under the limit's lock.
+
+    Parameters
+    ----------
+    fn : callable
+        A design function.
+
+    Returns
+    -------
+    callable
+        The same function; its result no longer depends on whether other threads run
+        (a threaded BLAS reduction, or another thread's single-thread limit, would change
+        the rounding of iterative steps such as the least-norm pole placement by 1e-11).
+    """
+
+    @wraps(fn)
+    def run(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        with single_threaded_blas():
+            return fn(*args, **kwargs)
+
+    return run

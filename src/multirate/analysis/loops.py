@@ -125,7 +125,8 @@ class LoopMargins:
         integrator with integral action) are not reported.
     phase_crossover_hz : float
     stable : bool
-        All closed-loop frame-rate poles strictly inside the unit circle.
+        All closed-loop frame-rate poles strictly inside the unit circle. When False the
+        margins are not meaningful (:attr:`meaningful`), and ``str()`` says so.
     spectral_radius : float
         Largest closed-loop pole magnitude.
     """
@@ -136,6 +137,27 @@ class LoopMargins:
     phase_crossover_hz: float
     stable: bool
     spectral_radius: float
+
+    @property
+    def meaningful(self) -> bool:
+        """Whether the margins are stability reserves: only for a stable closed loop.
+
+        For an unstable loop the crossover and margins still describe the open-loop curve
+        (a phase "margin" of 129 deg can appear), but they say nothing about how far the
+        loop is from instability; reports should show them as not meaningful.
+        """
+        return self.stable
+
+    def __str__(self) -> str:
+        if not self.stable:
+            return (
+                f"unstable closed loop (spectral radius {self.spectral_radius:.6g}): margins not "
+                "meaningful"
+            )
+        return (
+            f"crossover {self.crossover_hz:.4g} Hz, phase margin {self.phase_margin_deg:.3g} deg, "
+            f"gain margin {self.gain_margin_db:.3g} dB"
+        )
 
 
 def loop_margins(plant: PlantLike, timing: FrameTiming, feedback: DiscreteLike) -> LoopMargins:

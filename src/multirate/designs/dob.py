@@ -15,6 +15,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from .._blas import deterministic
 from .._validation import check_scalar, readonly
 from ..models.lifting import LiftedPlant, lift
 from ..models.plant import Plant, PlantLike, as_plant
@@ -74,6 +75,7 @@ class SingleRateDOB:
         return self.feedback
 
 
+@deterministic
 def design_single_rate_dob(
     plant: PlantLike,
     period: float,

@@ -77,10 +77,18 @@ def place(
     accept for one input) use Ackermann's formula.
     """
     n = A.shape[0]
+    ctrb = np.column_stack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
+    scaled = ctrb / np.maximum(np.linalg.norm(ctrb, axis=0, keepdims=True), 1e-300)
+    sv = np.linalg.svd(scaled, compute_uv=False) if n else np.ones(1)
+    if n and not sv[-1] > 1e-10 * sv[0]:
+        raise ValueError(
+            "the pair (A, b) is not controllable: its poles cannot all be placed (smallest "
+            f"scaled singular value of the controllability matrix {sv[-1]:.3g}); an "
+            "uncontrollable plant (or disturbance model) cannot be regulated this way"
+        )
     if np.unique(np.round(poles, 12)).size == poles.size:
         # distinct poles: scipy's numerically robust algorithm
         return scipy.signal.place_poles(A, b.reshape(n, 1), poles).gain_matrix[0]
-    ctrb = np.column_stack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
     coeffs = np.real_if_close(np.poly(poles))
     if np.iscomplexobj(coeffs):
         raise ValueError(f"poles must be real or come in conjugate pairs; got {fmt(poles)}")

@@ -10,6 +10,7 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from .._blas import deterministic
 from .._validation import readonly
 from ..models.lifting import LiftedPlant, checked_inverse, lift, scaled_condition
 from ..models.plant import Plant, PlantLike, as_plant
@@ -154,6 +155,7 @@ def min_norm_place(A: ArrayLike, B: ArrayLike, poles: ArrayLike) -> NDArray[np.f
     return F
 
 
+@deterministic
 def design_pdr(
     plant: PlantLike,
     timing: FrameTiming,

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.optimize import brentq
 
+from .._blas import deterministic
 from .._validation import check_scalar
 from ..analysis.loops import loop_margins
 from ..models.lifting import lift
@@ -81,6 +82,7 @@ def _pi_lead(k: float, wi: float, a: float, b: float, T: float) -> control.State
     return control.ss(control.tf(num, den, T))
 
 
+@deterministic
 def design_pi_lead(
     plant: PlantLike,
     period: float,
@@ -177,6 +179,15 @@ def design_pi_lead(
         lo = 0.5
         while lead_phase(lo) > need and lo > 1e-6:
             lo /= 2
+        if lead_phase(lo) > need:
+            loop_phase = float(np.degrees(np.angle(Pc * PIc)))
+            raise ValueError(
+                f"a phase margin of {pm:g} deg at {fc:g} Hz cannot be met with one lead or lag "
+                f"stage: the plant and the PI leave a phase of {loop_phase:.1f} deg there, so "
+                f"it needs {need:.1f} deg (wrapped to +-180) of phase change; the delay of "
+                f"{p.delay * 1e6:g} us alone costs {np.degrees(wc * p.delay):.1f} deg. Lower the "
+                "crossover or the margin"
+            )
         alpha = brentq(lambda x: lead_phase(x) - need, lo, 1.0, xtol=1e-14)
     a = float(np.exp(-wc / np.sqrt(alpha) * T))
     b = float(np.exp(-wc * np.sqrt(alpha) * T))

@@ -10,6 +10,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from .._blas import deterministic
 from .._recursion import propagate
 from .._validation import as_vector, check_integer, check_scalar, readonly
 from ..models.discretize import response_from_rest
@@ -347,6 +348,7 @@ def _rest_state(L: LiftedPlant, x_rest: NDArray[np.float64]) -> NDArray[np.float
     return z0
 
 
+@deterministic
 def design_ptc(plant: PlantLike, timing: FrameTiming) -> PerfectTrackingController:
     """Design the perfect tracking controller of eq. (16).
 

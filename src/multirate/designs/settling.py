@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from .._blas import deterministic
 from .._validation import check_integer, check_scalar, readonly
 from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.lifting import lift
@@ -92,6 +93,7 @@ class SettlingController:
         return self.feedback
 
 
+@deterministic
 def design_settling_control(
     plant: PlantLike, period: float, feedback: DiscreteLike, *, cancel: int | None = None
 ) -> SettlingController:

@@ -29,6 +29,9 @@ _EDGE = 1e-12
 # would hold only to about 1e10 x eps = 2e-6 relative), and from which a design warns
 # (accuracy worse than about 2e-8 relative).
 _COND_LIMIT = 1e10
+#: The most inputs still in flight (delay in frames x N) that :func:`lift` builds: the
+#: frame-rate model's matrices grow with their square (2,000 inputs: 32 MB per matrix).
+MAX_INPUTS_IN_FLIGHT = 2000
 _WARN_COND = 1e8
 _EPS = float(np.finfo(float).eps)
 
@@ -359,16 +362,35 @@ def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
 
 
 def _past_inputs(timing: FrameTiming, tau: float) -> tuple[tuple[int, int], ...]:
-    """Earlier inputs ``u_j[i - lag]`` still acting on the plant after ``i T_f``."""
-    T = timing.period
-    out: list[tuple[int, int]] = []
-    max_lag = int(np.ceil(tau / T)) + 1
-    for lag in range(max_lag, 0, -1):
-        for j in range(1, timing.N + 1):
-            end = (timing.mu[j] - lag) * T + tau
-            if end > _EDGE * T:
-                out.append((lag, j))
-    return tuple(out)
+    """Earlier inputs ``u_j[i - lag]`` still acting on the plant after ``i T_f``, oldest first.
+
+    Their number grows with the delay in frames: it is checked against
+    :data:`MAX_INPUTS_IN_FLIGHT` before anything is built.
+    """
+    T, N = timing.period, timing.N
+    frames = tau / T
+    max_lag = int(np.ceil(frames)) + 1
+    if max_lag * N > MAX_INPUTS_IN_FLIGHT:
+        raise ValueError(
+            f"delay = {tau:.6g} s is {frames:.6g} frames of T_f = {T:.6g} s: the exact "
+            f"frame-rate model would carry about {int(frames * N)} inputs still in flight as "
+            f"states (N = {N} per frame), more than the {MAX_INPUTS_IN_FLIGHT} this library "
+            "builds (its matrices grow with the square). If the delay was meant in "
+            "microseconds, give it in seconds (76.7e-6, not 76.7); otherwise use a longer "
+            "frame or fewer input changes per frame"
+        )
+    lags = np.arange(max_lag, 0, -1)[:, None]
+    js = np.arange(1, N + 1)[None, :]
+    ends = (timing.mu[js] - lags) * T + tau
+    keep = ends > _EDGE * T
+    return tuple(
+        (int(lag), int(j))
+        for lag, j in zip(
+            np.broadcast_to(lags, keep.shape)[keep],
+            np.broadcast_to(js, keep.shape)[keep],
+            strict=True,
+        )
+    )
 
 
 def _input_intervals(

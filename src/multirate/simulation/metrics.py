@@ -13,7 +13,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_vector, check_integer, check_scalar, readonly
+from .._validation import as_vector, check_integer, check_scalar, fmt, readonly
 from .results import SimulationResult
 
 __all__ = [
@@ -63,10 +63,19 @@ def settling_time(
     4.0
     """
     tt = as_vector("t", t)
-    rem = np.asarray(remaining, dtype=float)
+    if np.any(np.diff(tt) < 0):
+        raise ValueError(f"t must be non-decreasing; got {fmt(tt)}")
+    raw = np.asarray(remaining)
+    if raw.dtype.kind not in "iuf":
+        raise TypeError(f"remaining must be an array of real numbers; got dtype {raw.dtype}")
+    rem = raw.astype(np.float64, copy=False)  # NaN allowed: a diverged run never settles
     if rem.shape[-1:] != tt.shape:
         raise ValueError(f"remaining must end with the length of t, {tt.size}; got {rem.shape}")
     tol = check_scalar("tolerance", tolerance, positive=True)
+    start = check_scalar("start", start, unit="s")
+    if tt.size == 0 or start > tt[-1]:
+        last = f"{tt[-1]:.6g} s" if tt.size else "(empty record)"
+        raise ValueError(f"start = {start:.6g} s is after the record's last instant {last}")
     keep = tt >= start
     tk, rk = tt[keep], rem[..., keep]
     outside = ~(np.abs(rk) < tol)  # NaN or inf (a diverged run) is never inside
@@ -148,7 +157,7 @@ def seek_time(
     tgt = check_scalar("target", target)
     sampled = settling_time(result.t, tgt - result.pe, tolerance, start=start)
     if result.t_fine.size:
-        fine = settling_time(result.t_fine, tgt - result.pe_fine, tolerance, start=start)
+        fine = _fine_settling(result, tgt, tolerance, start)
     else:
         fine = np.full(sampled.shape, np.nan)
     as_out = (lambda a: float(a)) if np.ndim(sampled) == 0 else (lambda a: readonly(a))
@@ -164,6 +173,31 @@ class ErrorStats:
     rms_sampled: PerRun
     max_fine: PerRun
     rms_fine: PerRun
+
+
+_CHUNK_VALUES = 1 << 21  # fine-grid values per chunk (16 MB of float64)
+
+
+def _fine_settling(
+    result: SimulationResult, target: float, tolerance: float, start: float
+) -> NDArray[np.float64]:
+    """``settling_time`` of the fine grid, a block of runs at a time.
+
+    The remaining distance ``target - (y - d_y)`` is formed block by block from the fine
+    output, so the memory needed beyond the result is one block, not four fine grids.
+    """
+    y = result.y_fine
+    dy = result.runout_fine
+    if y.ndim == 1:
+        rem = target - (y if dy is None else y - dy)
+        return settling_time(result.t_fine, rem, tolerance, start=start)
+    rows = max(1, _CHUNK_VALUES // max(y.shape[-1], 1))
+    out = np.empty(y.shape[0])
+    for i in range(0, y.shape[0], rows):
+        block = y[i : i + rows]
+        rem = target - (block if dy is None else block - dy)
+        out[i : i + rows] = settling_time(result.t_fine, rem, tolerance, start=start)
+    return out
 
 
 def tracking_error(

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._recursion import propagate
-from .._validation import as_vector, check_scalar, fmt, readonly
+from .._validation import as_vector, check_integer, check_memory, check_scalar, fmt, readonly
 from ..models.lifting import LiftedPlant
 from .results import OpenLoopResponse
 
@@ -91,6 +91,17 @@ def open_loop_response(
     z0 = _initial_state(initial_state, n, n_z, U.shape[:-2])
     T, n_frames = lifted.period, U.shape[-2]
 
+    runs = int(np.prod(U.shape[:-2], dtype=np.int64))
+    if times is not None:
+        K = np.size(times) / max(runs * n_frames, 1)
+    else:
+        K = 0 if fine is None else N * check_integer("fine", fine, minimum=1)
+    check_memory(
+        f"open_loop_response with {runs} runs x {n_frames} frames and {K:.0f} fine points per "
+        "frame",
+        8.0 * runs * n_frames * (2 * (n_z + N) + K * (n + 1)),
+        "use fewer runs or frames per call, fewer fine points (fine=), or explicit times=",
+    )
     zs, z_end = propagate(lifted.frame_A, lifted.frame_B, z0, U)
     t = t0 + T * np.arange(n_frames, dtype=np.float64)
     x = zs[..., :n]

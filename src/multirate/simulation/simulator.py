@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_vector, check_integer, check_scalar, fmt
+from .._validation import as_vector, check_integer, check_memory, check_scalar, fmt
 from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.discretize import held_input_gains
 from ..models.lifting import LiftedPlant, lift
@@ -296,6 +296,35 @@ def _held_gains(L: LiftedPlant, window: ArrayLike) -> NDArray[np.float64]:
     return held_input_gains(L.plant.A, -L.plant.B, mu[:-1] * T, mu[1:] * T, window)
 
 
+def _check_size(
+    L: LiftedPlant,
+    q: int,
+    n_frames: int,
+    batch: tuple[int, ...],
+    n_plants: int,
+    fine: int | None,
+    offsets: ArrayLike | None,
+) -> None:
+    """Refuse a simulation whose arrays would not fit, before allocating them."""
+    R, n_z, N, n = (batch[0] if batch else 1), L.n_z, L.N, L.n
+    K = (
+        0
+        if fine is None and offsets is None
+        else (
+            np.size(offsets) if offsets is not None else N * int(fine)  # type: ignore[arg-type]
+        )
+    )
+    frame_bytes = 8.0 * n_frames * R * ((n_z + q + 2 * N + 1) + 2 * (n_z + N))
+    fine_bytes = 8.0 * (R * n_frames * K + n_plants * K * n * (n_z + 2 * N) * 2)
+    check_memory(
+        f"simulate with {R} runs x {n_frames} frames ({n_z} frame states) and {K} fine-grid "
+        "points per frame",
+        frame_bytes + fine_bytes,
+        "use fewer runs per call (a Monte Carlo can be split into batches), fewer frames, "
+        "fewer fine points (fine=) or fine=None for frame-rate signals only",
+    )
+
+
 def _warn_if_unstable(loop: FrameLoop) -> None:
     rho = np.atleast_1d(loop.spectral_radius())
     # marginal loops (rho = 1: an open-loop double integrator) grow at most polynomially
@@ -456,9 +485,13 @@ def simulate(
     t = t0 + T * np.arange(n_frames, dtype=np.float64)
 
     # ------------------------------------------------ set-up: models and the loop
-    lifted = [lift(p if generator is None else augment(p, generator), t_) for p in plants]
-    n_z = lifted[0].n_z
     ctrl, spread = frame_feedback(feedback, T, N)
+    first = lift(plants[0] if generator is None else augment(plants[0], generator), t_)
+    _check_size(first, ctrl.nstates, n_frames, batch, len(plants), fine, offsets)
+    lifted = [first] + [
+        lift(p if generator is None else augment(p, generator), t_) for p in plants[1:]
+    ]
+    n_z = first.n_z
     Gd = None
     if held is not None:
         gains = _stacked(lifted, lambda L: _held_gains(L, [[0.0, T]])[0])
