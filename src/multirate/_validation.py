@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "IllConditionedDesignWarning",
     "SingularDesignError",
+    "as_array",
     "as_matrix",
     "as_vector",
     "check_integer",
@@ -111,6 +112,27 @@ def _check_finite(name: str, arr: NDArray[np.float64]) -> None:
     if not np.all(np.isfinite(arr)):
         bad = "NaN" if np.any(np.isnan(arr)) else "inf"
         raise ValueError(f"{name} must contain only finite numbers; got {bad} in {fmt(arr)}")
+
+
+def as_array(name: str, value: ArrayLike, *, finite: bool = True) -> NDArray[np.float64]:
+    """Coerce ``value`` to a float array of any shape (strings, booleans, complex refused).
+
+    Parameters
+    ----------
+    name : str
+        Parameter name for messages.
+    value : array_like
+    finite : bool, optional
+        Refuse NaN and inf (default).
+
+    Returns
+    -------
+    ndarray
+    """
+    arr = _as_float_array(name, value)
+    if finite:
+        _check_finite(name, arr)
+    return arr
 
 
 def as_matrix(

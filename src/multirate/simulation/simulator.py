@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_vector, check_integer, check_memory, check_scalar, fmt
+from .._validation import as_array, as_vector, check_integer, check_memory, check_scalar, fmt
 from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.discretize import held_input_gains
 from ..models.lifting import LiftedPlant, lift
@@ -167,7 +167,7 @@ class _Runs:
         self, name: str, value: ArrayLike, shape: tuple[int, ...], what: str
     ) -> NDArray[np.float64]:
         """``value`` as a finite float array of ``shape`` or ``(runs, *shape)``."""
-        arr = np.asarray(value, dtype=float)
+        arr = as_array(name, value)
         if arr.shape[-len(shape) :] != shape or arr.ndim not in (len(shape), len(shape) + 1):
             want = ", ".join(map(str, shape))
             raise ValueError(
@@ -473,6 +473,13 @@ def simulate(
     held = None
     if isinstance(dist.input, LTIGenerator):
         generator = dist.input
+    elif callable(dist.input):
+        raise TypeError(
+            "input disturbance must be a signal (an LTIGenerator with an initial state, e.g. "
+            "signals.sinusoid(1.0, 120.0)), simulated exactly through the plant, or an array "
+            f"(frames, N) held on the input intervals; got the callable {dist.input!r} (only "
+            "the output disturbance may be a function of t)"
+        )
     elif dist.input is not None:
         held = counter.array("input disturbance", dist.input, (n_frames, N), "(held per input)")
     noise = None if dist.noise is None else counter.array("noise", dist.noise, (n_frames,), "")

@@ -1,0 +1,686 @@
+"""A table of bad inputs across the public API: each is refused with the right exception type
+and a message that names the parameter (and, where it helps, the value and what was
+expected). A raw NumPy, SciPy or python-control error counts as a failure."""
+
+import control
+import numpy as np
+import pytest
+
+import multirate as mr
+from multirate import analysis, hdd, metrics, signals
+
+T = hdd.SAMPLING_PERIOD
+P = hdd.nominal_plant()
+TIM = hdd.timing()
+TRAJ = mr.seek_trajectory(1.0, 2800.0)
+MODEL = signals.step_model() + signals.sinusoid_model(120.0)
+
+
+def _ptc():
+    return mr.design_ptc(P, TIM)
+
+
+def _sim():
+    return mr.simulate(P, TIM, frames=5, fine=2)
+
+
+CASES = [
+    # ---------------------------------------------------------------- FrameTiming
+    (
+        "timing period 0",
+        lambda: mr.FrameTiming(0.0, [0, 1], [1]),
+        ValueError,
+        r"period must be > 0 s",
+    ),
+    (
+        "timing period str",
+        lambda: mr.FrameTiming("1", [0, 1], [1]),
+        TypeError,
+        r"period must be a real number",
+    ),
+    (
+        "timing period bool",
+        lambda: mr.FrameTiming(True, [0, 1], [1]),
+        TypeError,
+        r"period must be a real number",
+    ),
+    (
+        "timing period nan",
+        lambda: mr.FrameTiming(float("nan"), [0, 1], [1]),
+        ValueError,
+        r"period must be a finite",
+    ),
+    (
+        "timing mu decreasing",
+        lambda: mr.FrameTiming(1.0, [0, 0.6, 0.4, 1], [1]),
+        ValueError,
+        r"mu must start at 0",
+    ),
+    (
+        "timing mu ragged",
+        lambda: mr.FrameTiming(1.0, [0, [0.5, 0.7], 1], [1]),
+        ValueError,
+        r"mu must be a rectangular",
+    ),
+    (
+        "timing mu complex",
+        lambda: mr.FrameTiming(1.0, [0, 0.5j, 1], [1]),
+        TypeError,
+        r"mu must be real-valued",
+    ),
+    (
+        "timing nu end",
+        lambda: mr.FrameTiming(1.0, [0, 1], [0.5]),
+        ValueError,
+        r"nu must be strictly increasing",
+    ),
+    (
+        "timing nu empty",
+        lambda: mr.FrameTiming(1.0, [0, 1], []),
+        ValueError,
+        r"nu must be strictly increasing",
+    ),
+    (
+        "uniform inputs 0",
+        lambda: mr.FrameTiming.uniform(1.0, inputs=0),
+        ValueError,
+        r"inputs must be an integer >= 1",
+    ),
+    (
+        "uniform inputs float",
+        lambda: mr.FrameTiming.uniform(1.0, inputs=2.0),
+        TypeError,
+        r"inputs must be an integer",
+    ),
+    (
+        "uniform states bool",
+        lambda: mr.FrameTiming.uniform(1.0, inputs=2, states=True),
+        TypeError,
+        r"states must be an integer",
+    ),
+    ("fine_offsets 0", lambda: TIM.fine_offsets(0), ValueError, r"fine must be an integer >= 1"),
+    # ---------------------------------------------------------------- Plant
+    (
+        "plant A not square",
+        lambda: mr.Plant([[0, 1]], [[1]], [[1, 0]]),
+        ValueError,
+        r"A must be square",
+    ),
+    (
+        "plant B rows",
+        lambda: mr.Plant([[0.0]], [[1], [2]], [[1]]),
+        ValueError,
+        r"B must have shape",
+    ),
+    ("plant C cols", lambda: mr.Plant([[0.0]], [[1]], [[1, 2]]), ValueError, r"C must have shape"),
+    (
+        "plant A nan",
+        lambda: mr.Plant([[np.nan]], [[1]], [[1]]),
+        ValueError,
+        r"A must contain only finite",
+    ),
+    (
+        "plant A strings",
+        lambda: mr.Plant([["a"]], [[1]], [[1]]),
+        TypeError,
+        r"A must be an array of real numbers",
+    ),
+    (
+        "plant A complex",
+        lambda: mr.Plant([[1j]], [[1]], [[1]]),
+        TypeError,
+        r"A must be real-valued",
+    ),
+    (
+        "plant delay negative",
+        lambda: mr.Plant([[0.0]], [[1]], [[1]], delay=-1e-6),
+        ValueError,
+        r"delay must be >= 0 s",
+    ),
+    (
+        "plant delay str",
+        lambda: mr.Plant([[0.0]], [[1]], [[1]], delay="1e-6"),
+        TypeError,
+        r"delay must be a real number",
+    ),
+    (
+        "plant delay inf",
+        lambda: mr.Plant([[0.0]], [[1]], [[1]], delay=np.inf),
+        ValueError,
+        r"delay must be a finite",
+    ),
+    (
+        "from_tf improper",
+        lambda: mr.Plant.from_tf([1, 0, 0], [1, 1]),
+        ValueError,
+        r"must be proper",
+    ),
+    (
+        "from_tf den zero",
+        lambda: mr.Plant.from_tf([1], [0, 0]),
+        ValueError,
+        r"den must have a non-zero",
+    ),
+    (
+        "from_tf num zero",
+        lambda: mr.Plant.from_tf([0.0], [1, 1]),
+        ValueError,
+        r"num must have a non-zero",
+    ),
+    (
+        "from_tf den constant",
+        lambda: mr.Plant.from_tf([1], [2.0]),
+        ValueError,
+        r"den must have degree >= 1",
+    ),
+    (
+        "from_tf ragged",
+        lambda: mr.Plant.from_tf([1, [2]], [1, 1]),
+        ValueError,
+        r"num must be a rectangular",
+    ),
+    (
+        "from_zpk no poles",
+        lambda: mr.Plant.from_zpk([], [], 1.0),
+        ValueError,
+        r"poles must not be empty",
+    ),
+    (
+        "from_zpk unpaired",
+        lambda: mr.Plant.from_zpk([], [-1 + 1j], 1.0),
+        ValueError,
+        r"poles must come in complex-conjugate pairs",
+    ),
+    (
+        "from_zpk gain 0",
+        lambda: mr.Plant.from_zpk([], [-1.0], 0.0),
+        ValueError,
+        r"gain must be nonzero",
+    ),
+    (
+        "from_control discrete",
+        lambda: mr.Plant.from_control(control.tf([1], [1, 1], 0.1)),
+        ValueError,
+        r"sys must be continuous-time",
+    ),
+    (
+        "from_control wrong type",
+        lambda: mr.Plant.from_control("1/s"),
+        TypeError,
+        r"sys must be a control.StateSpace",
+    ),
+    (
+        "modal negative freq",
+        lambda: mr.Plant.modal(1.0, [-1.0], [0.1], [1.0]),
+        ValueError,
+        r"freq_hz must be >= 0 Hz",
+    ),
+    (
+        "modal sizes",
+        lambda: mr.Plant.modal(1.0, [1.0, 2.0], [0.1], [1.0, 1.0]),
+        ValueError,
+        r"zeta must have length 2",
+    ),
+    (
+        "lift MIMO",
+        lambda: mr.lift(mr.Plant(np.eye(2), np.eye(2), np.eye(2)), TIM),
+        ValueError,
+        r"plant must be SISO",
+    ),
+    (
+        "lift timing type",
+        lambda: mr.lift(P, 138e-6),
+        TypeError,
+        r"timing must be a multirate.FrameTiming",
+    ),
+    (
+        "lift plant type",
+        lambda: mr.lift("plant", TIM),
+        TypeError,
+        r"plant must be a multirate.Plant",
+    ),
+    (
+        "lift delay in us",
+        lambda: mr.lift(hdd.nominal_plant(delay=76.7), TIM),
+        ValueError,
+        r"delay = 76.7 s is .* frames",
+    ),
+    (
+        "state_map offsets",
+        lambda: mr.lift(P, TIM).state_map([-1.0]),
+        ValueError,
+        r"offsets must be finite and in \[0, T_f \+ tau\]",
+    ),
+    # ---------------------------------------------------------------- signals
+    (
+        "sinusoid_model freq",
+        lambda: signals.sinusoid_model(0.0),
+        ValueError,
+        r"freq_hz must be > 0 Hz",
+    ),
+    (
+        "harmonics_model orders",
+        lambda: signals.harmonics_model(120.0, [1, 1]),
+        ValueError,
+        r"orders must be distinct positive integers",
+    ),
+    (
+        "sinusoid amplitude str",
+        lambda: signals.sinusoid("1", 120.0),
+        TypeError,
+        r"amplitude must be a real number",
+    ),
+    (
+        "multisine band",
+        lambda: signals.random_multisine(1.0, (100.0, 10.0)),
+        ValueError,
+        r"band_hz must be \(low, high\)",
+    ),
+    (
+        "generator unstable",
+        lambda: signals.LTIGenerator([[1.0]], [1.0]),
+        ValueError,
+        r"must not grow exponentially",
+    ),
+    (
+        "generator shapes",
+        lambda: signals.LTIGenerator([[0.0]], [1.0, 2.0]),
+        ValueError,
+        r"c must have length 1",
+    ),
+    (
+        "model evaluated",
+        lambda: MODEL([0.0]),
+        ValueError,
+        r"disturbance model without an initial state",
+    ),
+    (
+        "model plus signal",
+        lambda: MODEL + signals.constant(1.0),
+        TypeError,
+        r"cannot add a disturbance model",
+    ),
+    ("seek cutoff", lambda: mr.seek_trajectory(1.0, -5.0), ValueError, r"cutoff_hz must be > 0 Hz"),
+    (
+        "seek amplitude bool",
+        lambda: mr.seek_trajectory(True, 100.0),
+        TypeError,
+        r"amplitude must be a real number",
+    ),
+    (
+        "sampled degree",
+        lambda: mr.sampled_trajectory(np.arange(10.0), np.arange(10.0), degree=4),
+        ValueError,
+        r"degree must be 3, 5 or 7",
+    ),
+    (
+        "sampled t order",
+        lambda: mr.sampled_trajectory(np.arange(10.0)[::-1], np.arange(10.0)),
+        ValueError,
+        r"t must be strictly increasing",
+    ),
+    (
+        "reference model feedthrough",
+        lambda: mr.reference_model_trajectory(([1.0, 1.0], [1.0, 1.0])),
+        ValueError,
+        r"model must be strictly proper",
+    ),
+    (
+        "trajectory derivatives order",
+        lambda: TRAJ.derivatives([0.0], -1),
+        ValueError,
+        r"order must be an integer >= 0",
+    ),
+    # ---------------------------------------------------------------- designs
+    (
+        "ptc N != nM",
+        lambda: mr.design_ptc(P, hdd.timing(inputs=3, states=1)),
+        ValueError,
+        r"B_tilde must be square",
+    ),
+    (
+        "ptc singular",
+        lambda: mr.design_ptc(P, mr.FrameTiming(T, [0, 0.5, 0.75, 1], [0.1, 1])),
+        ValueError,
+        r"B_tilde",
+    ),
+    (
+        "ptc frames 0",
+        lambda: _ptc().feedforward(TRAJ, 0),
+        ValueError,
+        r"frames must be an integer >= 1",
+    ),
+    (
+        "ptc trajectory type",
+        lambda: _ptc().feedforward("seek", 10),
+        TypeError,
+        r"trajectory must be a multirate Trajectory",
+    ),
+    (
+        "ptc x* shape",
+        lambda: _ptc().feedforward(lambda t: np.zeros((len(t), 3)), 5),
+        ValueError,
+        r"trajectory\(t\) must return finite values of shape",
+    ),
+    (
+        "ptc c1 dt",
+        lambda: _ptc().c1(control.ss([], [], [], [[1.0]], 1e-3)),
+        ValueError,
+        r"feedback must have sampling period",
+    ),
+    (
+        "ptc c1 outputs",
+        lambda: _ptc().c1(control.ss([], [], [], np.ones((3, 1)), T)),
+        ValueError,
+        r"feedback must have 1 input \(y\) and 1 or N = 4 outputs",
+    ),
+    (
+        "ptc command freq",
+        lambda: _ptc().command_response([0.0]),
+        ValueError,
+        r"freq_hz must be in \(0, 1 / \(2 T_f\)\]",
+    ),
+    (
+        "ptc command at",
+        lambda: _ptc().command_response([100.0], at="inside"),
+        ValueError,
+        r"at must be 'samples' or 'evaluation'",
+    ),
+    (
+        "pdr disturbance type",
+        lambda: mr.design_pdr(P, hdd.timing(inputs=2), "step"),
+        TypeError,
+        r"disturbance must be a multirate.signals.LTIGenerator",
+    ),
+    (
+        "pdr N",
+        lambda: mr.design_pdr(P, hdd.timing(inputs=3), MODEL),
+        ValueError,
+        r"needs N = n M input changes per frame",
+    ),
+    (
+        "pdr regulator poles",
+        lambda: mr.design_pdr(P, hdd.timing(inputs=2), MODEL, regulator=mr.MatchContinuous([-1.0])),
+        ValueError,
+        r"regulator needs n = 2 poles",
+    ),
+    (
+        "pdr regulator unstable",
+        lambda: mr.MatchContinuous([1.0, -1.0]),
+        ValueError,
+        r"continuous regulator poles must have negative real parts",
+    ),
+    (
+        "pdr frame poles",
+        lambda: mr.PlaceFramePoles([1.5, 0.5]),
+        ValueError,
+        r"frame-rate regulator poles must lie inside the unit circle",
+    ),
+    (
+        "pdr observer count",
+        lambda: mr.design_pdr(P, hdd.timing(inputs=2), MODEL, observer=[0.5]),
+        ValueError,
+        r"observer needs n - 1 = 4 poles",
+    ),
+    ("zpetc period", lambda: mr.design_zpetc(P, -1.0), ValueError, r"period must be > 0 s"),
+    (
+        "zpetc margin",
+        lambda: mr.design_zpetc(P, T, margin=1.0),
+        ValueError,
+        r"margin must be in \[0, 1\)",
+    ),
+    (
+        "zpetc frames",
+        lambda: mr.design_zpetc(P, T).feedforward(TRAJ),
+        ValueError,
+        r"frames must be an integer >= 1 for a trajectory",
+    ),
+    (
+        "pi_lead nyquist",
+        lambda: mr.design_pi_lead(P, T, crossover_hz=4000.0, phase_margin_deg=30.0),
+        ValueError,
+        r"crossover_hz must be below the Nyquist frequency",
+    ),
+    (
+        "pi_lead margin",
+        lambda: mr.design_pi_lead(P, T, crossover_hz=400.0, phase_margin_deg=95.0),
+        ValueError,
+        r"phase_margin_deg must be in \(0, 90\)",
+    ),
+    (
+        "pi_lead infeasible",
+        lambda: mr.design_pi_lead(P, T, crossover_hz=3000.0, phase_margin_deg=80.0),
+        ValueError,
+        r"phase margin of 80 deg at 3000 Hz cannot be met",
+    ),
+    (
+        "pi_lead crossover str",
+        lambda: mr.design_pi_lead(P, T, crossover_hz="400", phase_margin_deg=30.0),
+        TypeError,
+        r"crossover_hz must be a real number",
+    ),
+    (
+        "dob uncontrollable",
+        lambda: mr.design_single_rate_dob(
+            mr.Plant([[-1.0, 0], [0, -2]], [[1.0], [0]], [[1.0, 1.0]]), 0.01, MODEL
+        ),
+        ValueError,
+        r"not controllable",
+    ),
+    (
+        "dob period",
+        lambda: mr.design_single_rate_dob(P, 0.0, MODEL),
+        ValueError,
+        r"period must be > 0 s",
+    ),
+    (
+        "settling static feedback",
+        lambda: mr.design_settling_control(P, T, -0.1),
+        ValueError,
+        r"feedback has no states",
+    ),
+    (
+        "settling cancel",
+        lambda: mr.design_settling_control(
+            P,
+            T,
+            mr.design_pi_lead(P, T, crossover_hz=400.0, phase_margin_deg=35.0).feedback,
+            cancel=0,
+        ),
+        ValueError,
+        r"cancel must be an integer >= 1",
+    ),
+    (
+        "desired_state type",
+        lambda: mr.desired_state(P, "seek", [0.0]),
+        TypeError,
+        r"trajectory must be a multirate Trajectory",
+    ),
+    # ---------------------------------------------------------------- simulation
+    (
+        "simulate frames",
+        lambda: mr.simulate(P, TIM, frames=0),
+        ValueError,
+        r"frames must be an integer >= 1",
+    ),
+    (
+        "simulate no frames",
+        lambda: mr.simulate(P, TIM),
+        ValueError,
+        r"frames is required when no feedforward is given",
+    ),
+    (
+        "simulate fine float",
+        lambda: mr.simulate(P, TIM, frames=3, fine=2.5),
+        TypeError,
+        r"fine must be an integer number of points",
+    ),
+    (
+        "simulate offsets",
+        lambda: mr.simulate(P, TIM, frames=3, offsets=[T]),
+        ValueError,
+        r"offsets must lie in \[0, T_f\)",
+    ),
+    (
+        "simulate runs",
+        lambda: mr.simulate(P, TIM, frames=3, runs=0),
+        ValueError,
+        r"runs must be an integer >= 1",
+    ),
+    (
+        "simulate feedback continuous",
+        lambda: mr.simulate(P, TIM, frames=3, feedback=control.tf([1], [1, 1])),
+        ValueError,
+        r"feedback must be discrete-time",
+    ),
+    (
+        "simulate feedback type",
+        lambda: mr.simulate(P, TIM, frames=3, feedback="pid"),
+        TypeError,
+        r"feedback must be a discrete control.StateSpace",
+    ),
+    (
+        "simulate initial_state",
+        lambda: mr.simulate(P, TIM, frames=3, initial_state=[1.0, 2.0, 3.0]),
+        ValueError,
+        r"initial_state must be finite with shape \(2,\)",
+    ),
+    (
+        "simulate disturbances type",
+        lambda: mr.simulate(P, TIM, frames=3, disturbances={"noise_std": 1}),
+        TypeError,
+        r"disturbances must be a multirate Disturbances",
+    ),
+    (
+        "simulate input callable",
+        lambda: mr.simulate(P, TIM, frames=3, disturbances=mr.Disturbances(input=lambda t: t)),
+        TypeError,
+        r"input disturbance must be a signal",
+    ),
+    (
+        "simulate input model",
+        lambda: mr.Disturbances(input=MODEL),
+        ValueError,
+        r"input disturbance .* is a disturbance model",
+    ),
+    (
+        "simulate noise shape",
+        lambda: mr.simulate(P, TIM, frames=3, disturbances=mr.Disturbances(noise=np.zeros(4))),
+        ValueError,
+        r"noise must have shape \(3\)",
+    ),
+    (
+        "simulate noise_std",
+        lambda: mr.Disturbances(noise_std=-1.0),
+        ValueError,
+        r"noise_std must be >= 0",
+    ),
+    ("simulate actuator", lambda: mr.Actuator(limit=0.0), ValueError, r"limit must be > 0"),
+    (
+        "simulate batch delays",
+        lambda: mr.simulate([P, hdd.nominal_plant(delay=0.0)], TIM, frames=3),
+        ValueError,
+        r"all plants of a batch must have the same order and delay",
+    ),
+    (
+        "simulate empty batch",
+        lambda: mr.simulate([], TIM, frames=3),
+        ValueError,
+        r"plant must not be an empty sequence",
+    ),
+    (
+        "simulate too big",
+        lambda: mr.simulate(P, TIM, frames=10**6, runs=10**5, fine=40),
+        MemoryError,
+        r"use fewer runs per call",
+    ),
+    (
+        "open loop u shape",
+        lambda: mr.open_loop_response(mr.lift(P, TIM), np.zeros((3, 2))),
+        ValueError,
+        r"u must have shape \(\.\.\., frames, N\) with N = 4",
+    ),
+    (
+        "open loop lifted type",
+        lambda: mr.open_loop_response(P, np.zeros((3, 4))),
+        TypeError,
+        r"lifted must be a multirate.LiftedPlant",
+    ),
+    (
+        "open loop times",
+        lambda: mr.open_loop_response(mr.lift(P, TIM), np.zeros((3, 4)), times=[1.0]),
+        ValueError,
+        r"times must lie in",
+    ),
+    # ---------------------------------------------------------------- metrics and analysis
+    (
+        "seek_time result type",
+        lambda: metrics.seek_time("sim", 1.0, tolerance=0.1, period=T),
+        TypeError,
+        r"result must be a SimulationResult",
+    ),
+    (
+        "seek_time tolerance",
+        lambda: metrics.seek_time(_sim(), 1.0, tolerance=0.0, period=T),
+        ValueError,
+        r"tolerance must be > 0",
+    ),
+    (
+        "seek_time start after",
+        lambda: metrics.seek_time(_sim(), 1.0, tolerance=0.1, period=T, start=1.0),
+        ValueError,
+        r"start = 1 s is after the record's last instant",
+    ),
+    (
+        "settling_time lengths",
+        lambda: metrics.settling_time([0.0, 1.0], [1.0, 2.0, 3.0], 0.1),
+        ValueError,
+        r"remaining must end with the length of t",
+    ),
+    (
+        "settling_time t order",
+        lambda: metrics.settling_time([1.0, 0.0], [1.0, 2.0], 0.1),
+        ValueError,
+        r"t must be non-decreasing",
+    ),
+    (
+        "pes revolutions",
+        lambda: metrics.pes_statistics(np.zeros(10), 8),
+        ValueError,
+        r"pes needs at least 2 whole revolutions",
+    ),
+    (
+        "pes sectors",
+        lambda: metrics.pes_statistics(np.zeros(10), 1),
+        ValueError,
+        r"samples_per_revolution must be an integer >= 2",
+    ),
+    (
+        "steady state unstable",
+        lambda: analysis.sinusoidal_steady_state(P, hdd.timing(inputs=1), 1.0, freq_hz=120.0),
+        ValueError,
+        r"the loop is not stable",
+    ),
+    (
+        "steady state freq",
+        lambda: analysis.sinusoidal_steady_state(P, hdd.timing(inputs=1), -0.001, freq_hz=0.0),
+        ValueError,
+        r"freq_hz must be > 0 Hz",
+    ),
+    (
+        "loop_response feedback dt",
+        lambda: analysis.loop_response(P, TIM, control.ss([], [], [], [[1.0]], 1.0), [10.0]),
+        ValueError,
+        r"feedback must have sampling period",
+    ),
+]
+
+
+def test_the_table_is_large_enough():
+    assert len(CASES) >= 60
+
+
+@pytest.mark.parametrize(("case", "call", "exc", "pattern"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_refused_clearly(case, call, exc, pattern):
+    with pytest.raises(exc, match=pattern):
+        call()
