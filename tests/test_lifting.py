@@ -229,7 +229,7 @@ def test_b_tilde_inverse_errors():
     bad = lift(plant, FrameTiming(1.0, [0, 0.5, 0.6, 0.8, 1.0], [0.3, 1.0]))
     with pytest.raises(
         SingularDesignError,
-        match=r"B_tilde is singular or nearly so \(scaled condition number .*nu_1 = 0.3 has only 1 input changes before it",
+        match=r"B_tilde is singular or nearly so \(condition number .*nu_1 = 0.3 has only 1 input changes before it",
     ) as info:
         bad.B_tilde_inverse()
     assert info.value.condition_number > 1e10

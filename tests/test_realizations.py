@@ -119,12 +119,14 @@ def test_ptc_on_a_10th_order_transfer_function():
     timing = mr.FrameTiming.uniform(1e-3, inputs=10, states=1)
     traj = mr.seek_trajectory(1.0, 50.0)
     design = mr.design_ptc(entries["modal"], timing)
-    assert design.condition_number < 1e5  # K amplifies the desired-state error by this
+    assert design.condition_number < 1e8  # no IllConditionedDesignWarning
     ref = design.feedforward(traj, 15)
-    # the realizations agree on x* to about 1e-12 (sparse ones) .. 3e-11 (the dense rotated
-    # one); K = B_tilde^-1 amplifies that by up to its condition number
-    tol = max(1e-9, design.condition_number * 1e-10)
     for entry in ("tf", "zpk", "ss"):
-        got = mr.design_ptc(entries[entry], timing).feedforward(traj, 15)
+        other = mr.design_ptc(entries[entry], timing)
+        # the inputs are accurate to about condition x eps (each design's own promise; the
+        # estimate is good to an order of magnitude, hence the factor 100)
+        cond = max(design.condition_number, other.condition_number)
+        tol = max(1e-9, 100 * cond * np.finfo(float).eps)
+        got = other.feedforward(traj, 15)
         scale = np.abs(ref.u0).max()
         np.testing.assert_allclose(got.u0, ref.u0, rtol=tol, atol=tol * scale, err_msg=entry)

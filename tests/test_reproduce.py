@@ -79,7 +79,7 @@ def small_run(study, tmp_path_factory):
 # ---------------------------------------------------------------------- the files
 def test_writes_every_file(small_run, study):
     names = sorted(p.name for p in small_run.iterdir())
-    assert names == sorted(OUTPUT_FILES)
+    assert names == sorted([*OUTPUT_FILES, ".multirate-output"])  # the marker lists the rest
     for name in OUTPUT_FILES:
         assert (small_run / name).stat().st_size > 100, name
     t3 = json.loads((small_run / "table3.json").read_text())
@@ -281,14 +281,21 @@ def test_refuses_a_non_empty_folder_unless_forced(tmp_path, capsys, fake, monkey
     out = tmp_path / "taken"
     out.mkdir()
     (out / "mine.txt").write_text("keep me")
-    with pytest.raises(SystemExit) as info:
-        main(["reproduce", "--out", str(out), "--seeks", "2", "--quiet"])
-    assert info.value.code == 2
-    assert "is not empty; refusing to overwrite it (use --force" in capsys.readouterr().err
+    for force in ([], ["--force"]):  # a folder multirate did not write: never replaced
+        with pytest.raises(SystemExit) as info:
+            main(["reproduce", "--out", str(out), "--seeks", "2", "--quiet", *force])
+        assert info.value.code == 2
+        assert "was not written by multirate" in capsys.readouterr().err
     assert (out / "mine.txt").read_text() == "keep me"
     assert not fake.configs  # refused before any computation
+    (out / "mine.txt").unlink()
+    assert main(["reproduce", "--out", str(out), "--seeks", "2", "--quiet"]) == 0  # empty: used
+    with pytest.raises(SystemExit) as info:  # now multirate's own: replaced only with --force
+        main(["reproduce", "--out", str(out), "--seeks", "2", "--quiet"])
+    assert "is not empty; refusing to overwrite it (use --force" in capsys.readouterr().err
+    (out / "report.html").write_text("old")
     assert main(["reproduce", "--out", str(out), "--seeks", "2", "--quiet", "--force"]) == 0
-    assert not (out / "mine.txt").exists() and (out / "report.html").read_text() == "new"
+    assert (out / "report.html").read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]  # no temporary leftovers
 
 

@@ -51,7 +51,7 @@ class IllConditionedDesignWarning(UserWarning):
     Attributes
     ----------
     condition_number : float
-        The scaled condition number of the matrix that is inverted.
+        The condition number (:func:`multirate.models.lifting.design_condition`) of the matrix.
     """
 
     def __init__(self, message: str, condition_number: float) -> None:

@@ -3,28 +3,43 @@
 ``multirate reproduce --out DIR`` regenerates the paper's tables and figures
 (:func:`multirate.hdd.study.reproduce`, then :func:`multirate.hdd.report.write_outputs`);
 ``multirate demo`` lifts the paper's HDD plant and prints the matrices.
+
+Every option is checked against its stated range before anything is computed; the
+output folder is written atomically, under a lock, and replaced only if multirate wrote
+it (:mod:`multirate._output` states the rules); signals and a closed output pipe end the
+command without a traceback (see ``multirate reproduce --help`` for the exit statuses).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
 import os
-import shutil
 import sys
-import tempfile
+import textwrap
 import time
 from collections.abc import Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from ._output import (
+    MARKER,
+    Busy,
+    Interrupted,
+    OutputFolder,
+    Refused,
+    handle_signals,
+    resolve_target,
+)
 from ._version import __version__
 from .hdd import drive as hdd
+from .hdd.study import ReproduceConfig
 from .models.lifting import lift
 
 if TYPE_CHECKING:
-    from .hdd.study import ReproduceConfig
+    from .hdd.study import SeekStats
 
 __all__ = ["main"]
 
@@ -55,40 +70,100 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_out(parser: argparse.ArgumentParser, out: Path, force: bool) -> None:
-    if out.exists() and not out.is_dir():
-        parser.error(f"--out {out} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
-        parser.error(
-            f"--out {out} is not empty; refusing to overwrite it (use --force to replace it)"
-        )
-    parent = out.resolve().parent
-    if not parent.is_dir():
-        parser.error(f"--out {out}: the parent folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        parser.error(f"--out {out}: the parent folder {parent} is not writable")
+# ---------------------------------------------------------------------- option bounds
+class _Range(NamedTuple):
+    """An option's allowed values ``low <= (or <) value <= (or <) high`` and their meaning."""
+
+    low: float
+    low_in: bool
+    high: float
+    high_in: bool
+    meaning: str
+    high_text: str = ""
+
+    def text(self, dest: str) -> str:
+        high = self.high_text or _num(self.high)
+        lo, hi = ("<=" if self.low_in else "<"), ("<=" if self.high_in else "<")
+        return f"{_num(self.low)} {lo} {dest.upper()} {hi} {high}"
+
+
+def _num(x: float) -> str:
+    return f"{x:.10g}" if isinstance(x, float) else str(x)
+
+
+_NYQUIST_HZ = 0.5 / hdd.SAMPLING_PERIOD
+_CROSSOVER_HZ = ReproduceConfig.feedback_crossover_hz
+#: The options' ranges, checked before anything is computed.
+_BOUNDS = {
+    "seeks": _Range(1, True, 1_000_000, True, "the per-seek times are kept in memory"),
+    "seed": _Range(0, True, 2**63 - 1, True, "a non-negative 64-bit integer", "2**63 - 1"),
+    "resonance_hz": _Range(
+        1000.0,
+        True,
+        _NYQUIST_HZ,
+        False,
+        f"a first actuator mode above the {_CROSSOVER_HZ:g} Hz seeking-feedback crossover "
+        f"and below the Nyquist frequency 1/(2 T_s)",
+    ),
+    "zeta": _Range(0.0, False, 1.0, False, "the damping ratio of an underdamped mode"),
+    "kappa": _Range(-1.0, True, 1.0, True, "the mode's residue relative to the rigid body's"),
+    "inputs": _Range(1, True, 64, True, "the input multiplicity N of the lifted frame"),
+}
+_EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
+_EXIT_BROKEN_PIPE = 128 + 13  # as if killed by SIGPIPE, what the shell reports for `cat`
+
+
+def _check_option(parser: argparse.ArgumentParser, dest: str, value: float | None) -> None:
+    """``parser.error`` (exit 2, one line) unless ``value`` is in the range of ``--dest``."""
+    if value is None:
+        return
+    r = _BOUNDS[dest]
+    option = "--" + dest.replace("_", "-")
+    expected = f"(expected {r.text(dest)}: {r.meaning})"
+    kind = "an integer " if isinstance(r.low, int) else ""
+    if not math.isfinite(value):
+        parser.error(f"{option} must be a finite number; got {value!r} {expected}")
+    if value < r.low or (value == r.low and not r.low_in):
+        cmp = ">=" if r.low_in else ">"
+        parser.error(f"{option} must be {kind}{cmp} {_num(r.low)}; got {value!r} {expected}")
+    if value > r.high or (value == r.high and not r.high_in):
+        cmp = "<=" if r.high_in else "<"
+        high = r.high_text or _num(r.high)
+        parser.error(f"{option} must be {kind}{cmp} {high}; got {value!r} {expected}")
+
+
+def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Check every option of the command before anything is computed."""
+    for dest in _BOUNDS:
+        _check_option(parser, dest, getattr(args, dest, None))
 
 
 def _config(args: argparse.Namespace) -> ReproduceConfig:
-    from .hdd.study import ReproduceConfig
-
     given = (("resonance_hz", args.resonance_hz), ("zeta", args.zeta), ("kappa", args.kappa))
     resonance = {k: v for k, v in given if v is not None}
     return ReproduceConfig(seeks=args.seeks, seed=args.seed, resonance=resonance)
 
 
-def _move_into_place(tmp: Path, out: Path) -> None:
-    """Give ``tmp`` the usual mode and make it ``out`` (replacing an old ``out``)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; give it the usual mode
-    if out.exists():  # --force: swap the finished folder in, then drop the old one
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
-        os.replace(out, old / out.name)
-        os.replace(tmp, out)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, out)
+def _say(message: str) -> None:
+    """One line on stderr; a closed stderr is not an error worth a traceback."""
+    with contextlib.suppress(OSError, ValueError):
+        print(message, file=sys.stderr, flush=True)
+
+
+def _say_restored(folder: OutputFolder, out: str) -> None:
+    if folder.restored is not None:
+        _say(
+            f"note: {out} was missing; restored it from {folder.restored}, left by an earlier "
+            "run killed while putting its output in place"
+        )
+
+
+def _mean(stats: SeekStats, *, fine: bool = False) -> str:
+    """``"3.17 T_s"`` (``"2.35"`` on the fine grid), with the settled fraction if below 1."""
+    if stats.settled == 0:
+        return "no seek settled"
+    text = f"{stats.fine_mean_Ts:.2f}" if fine else f"{stats.mean_Ts:.2f} T_s"
+    return text + (f" [{stats.settled:.0%} settled]" if stats.settled < 1 else "")
 
 
 def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -97,39 +172,98 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
     from .hdd.report import OUTPUT_FILES, write_outputs
     from .hdd.study import progress_total, reproduce
 
-    out = Path(args.out)
-    _check_out(parser, out, args.force)
-    cfg = _config(args)
-    parent = out.resolve().parent
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
-    except OSError as exc:
-        parser.error(f"--out {out}: cannot create a folder in {parent}: {exc.strerror}")
-    start = time.perf_counter()
-    try:  # the study and every file go to tmp; out appears only when all is written
-        bar = tqdm(
-            total=progress_total(cfg),
-            desc="reproducing",
-            unit="seek",
-            file=sys.stderr,
-            disable=args.quiet,
+        target = resolve_target(args.out)
+    except Refused as exc:
+        parser.error(str(exc))
+    cfg = _config(args)
+    folder = OutputFolder(target, force=args.force, shown=args.out)
+    try:
+        folder.open()
+    except Refused as exc:
+        _say_restored(folder, args.out)
+        parser.error(str(exc))
+    except Busy as exc:
+        _say(f"{parser.prog}: error: {exc}")
+        return _EXIT_BUSY
+    _say_restored(folder, args.out)
+    with folder:
+        if folder.removed_stale and not args.quiet:
+            _say(
+                f"removed {len(folder.removed_stale)} leftover folder(s) of earlier "
+                f"interrupted runs: {', '.join(folder.removed_stale)}"
+            )
+        assert folder.partial is not None
+        start = time.perf_counter()
+        try:  # the study and every file go to the partial folder; out appears when complete
+            bar = tqdm(
+                total=progress_total(cfg),
+                desc="reproducing",
+                unit="seek",
+                file=sys.stderr,
+                disable=args.quiet,
+            )
+            with bar:
+                rep = reproduce(cfg, progress=bar.update)
+            write_outputs(rep, folder.partial)
+            folder.commit()
+        except Interrupted as exc:
+            if folder.committed:
+                exc.detail = f"; {args.out}/ was complete and is kept"
+            else:
+                exc.detail = f"; partial output removed, {args.out} left as it was"
+            raise
+        except Refused as exc:  # the folder changed under us; the output is kept
+            _say(f"{parser.prog}: error: {exc}")
+            return 1
+    if folder.kept is not None:
+        _say(
+            f"warning: files appeared in the old {args.out} during the run; "
+            f"it is kept as {folder.kept}"
         )
-        with bar:
-            rep = reproduce(cfg, progress=bar.update)
-        write_outputs(rep, tmp)
-        _move_into_place(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    print(f"wrote {out}/ ({', '.join(OUTPUT_FILES)}) in {time.perf_counter() - start:.1f} s")
+    shown = args.out.rstrip("/") or args.out
+    print(f"wrote {shown}/ ({', '.join(OUTPUT_FILES)}) in {time.perf_counter() - start:.1f} s")
+    partly = False
     for cond, row in rep.table3.items():
         p, z, c = row["PTC"], row["ZPETC"], row["Conventional"]
+        partly = partly or min(p.settled, z.settled, c.settled) < 1
         print(
-            f"  condition {cond}: PTC {p.mean_Ts:.2f} T_s (continuous {p.fine_mean_Ts:.2f}), "
-            f"ZPETC {z.mean_Ts:.2f} T_s (continuous {z.fine_mean_Ts:.2f}), "
-            f"conventional {c.mean_Ts:.2f} T_s"
+            f"  condition {cond}: PTC {_mean(p)} (continuous {_mean(p, fine=True)}), "
+            f"ZPETC {_mean(z)} (continuous {_mean(z, fine=True)}), "
+            f"conventional {_mean(c)}"
+        )
+    if partly:
+        print(
+            "  means are over the seeks that settled within the simulated window "
+            "(the settled fraction in brackets)"
         )
     return 0
+
+
+_REPRODUCE_EPILOG = """\
+option ranges (checked before anything is computed; a value outside exits with status 2):
+{ranges}
+
+output folder:
+  The run writes into a hidden .OUT.partial-<pid>-<random> folder next to OUT and renames
+  it to OUT only when every file is written, so OUT is never half-written. Every folder
+  multirate writes holds a {marker} file listing its files.
+  Without --force, OUT must be new or empty. --force replaces OUT only if it holds that
+  marker and nothing but the files it lists; any other folder (your own files) is refused,
+  even with --force, and nothing in it is touched. The old OUT is removed only after the
+  new one is in place. /, mount points, the home folder, the working directory and their
+  parent folders, and symbolic links are always refused.
+  A lock (.OUT.lock next to OUT) makes a second run on the same OUT fail at once; a run
+  killed outright leaves no lock behind, and its leftover .OUT.partial-* folder is removed
+  by the next run on OUT.
+  Ctrl-C (SIGINT), SIGTERM and SIGHUP stop the run cleanly: the partial folder is removed
+  and OUT is left as it was.
+
+exit status:
+  0 done; 1 error; 2 invalid option or refused --out; 75 another run is writing OUT;
+  128 + signal number when stopped by a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP);
+  141 standard output closed early (e.g. piped into head).
+"""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -150,36 +284,124 @@ def build_parser() -> argparse.ArgumentParser:
         help="regenerate the paper's Table 3 and Figs. 8, 9, 11 with an HTML report",
         description="Regenerate the HDD study of section 3: Monte Carlo seeks (Table 3), "
         "Figs. 8, 9 and 11, and report.html comparing them with the paper.",
+        epilog=_REPRODUCE_EPILOG.format(
+            ranges="\n".join(
+                textwrap.fill(
+                    f"--{d.replace('_', '-'):<15}{_BOUNDS[d].text(d)}: {_BOUNDS[d].meaning}",
+                    width=88,
+                    initial_indent="  ",
+                    subsequent_indent=" " * 19,
+                )
+                for d in ("seeks", "seed", "resonance_hz", "zeta", "kappa")
+            ),
+            marker=MARKER,
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    rep.add_argument("--out", required=True, help="output folder (created; must be new or empty)")
+    rep.add_argument(
+        "--out",
+        required=True,
+        help="output folder (created; must be new or empty, or --force; see below)",
+    )
+    b = {d: r.text(d) for d, r in _BOUNDS.items()}
     rep.add_argument(
         "--seeks",
         type=int,
         default=hdd.PAPER_SEEKS,
-        help=f"Monte Carlo seeks per method and condition (default {hdd.PAPER_SEEKS}, "
-        "as in the paper's experiment)",
+        help=f"Monte Carlo seeks per method and condition, {b['seeks']} "
+        f"(default {hdd.PAPER_SEEKS}, as in the paper's experiment)",
     )
-    rep.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    rep.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    rep.add_argument("--seed", type=int, default=0, help=f"random seed, {b['seed']} (default 0)")
+    rep.add_argument(
+        "--force",
+        action="store_true",
+        help="replace --out if it is an earlier multirate output (never any other folder)",
+    )
     res = hdd.RESONANCE
     rep.add_argument(
         "--resonance-hz",
         type=float,
         default=None,
-        help=f"actual plant's first resonance in Hz (default {res['resonance_hz']:g})",
+        help=f"actual plant's first resonance in Hz, {b['resonance_hz']} "
+        f"(default {res['resonance_hz']:g})",
     )
     rep.add_argument(
-        "--zeta", type=float, default=None, help=f"its damping (default {res['zeta']:g})"
+        "--zeta",
+        type=float,
+        default=None,
+        help=f"its damping ratio, {b['zeta']} (default {res['zeta']:g})",
     )
     rep.add_argument(
-        "--kappa", type=float, default=None, help=f"its residue (default {res['kappa']:g})"
+        "--kappa",
+        type=float,
+        default=None,
+        help=f"its residue relative to the rigid body, {b['kappa']} (default {res['kappa']:g})",
     )
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
-    demo.add_argument("--inputs", type=int, default=4, help="input multiplicity N (default 4)")
+    demo.add_argument(
+        "--inputs",
+        type=int,
+        default=4,
+        help=f"input multiplicity N, {_BOUNDS['inputs'].text('inputs')} (default 4)",
+    )
     demo.set_defaults(func=_demo)
     return parser
+
+
+_NUMERIC_OPTIONS = frozenset(
+    ("--seeks", "--seed", "--resonance-hz", "--zeta", "--kappa", "--inputs")
+)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _join_negative_values(argv: Sequence[str]) -> list[str]:
+    """``--kappa -1e-3`` as ``--kappa=-1e-3``: argparse takes ``-1e-3`` (or ``-inf``) for an
+    option and says "expected one argument", which hides the real value from the checks."""
+    out: list[str] = []
+    args = iter(argv)
+    for a in args:
+        if a in _NUMERIC_OPTIONS:
+            nxt = next(args, None)
+            if nxt is not None and nxt.startswith("-") and _is_number(nxt):
+                out.append(f"{a}={nxt}")
+                continue
+            out.append(a)
+            if nxt is not None:
+                out.append(nxt)
+            continue
+        out.append(a)
+        if a == "--":
+            out.extend(args)
+    return out
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else argv))
+    if not hasattr(args, "func"):
+        parser.print_help()
+        return 0
+    _validate(parser, args)
+    if args.func is _reproduce:
+        return _reproduce(args, parser)
+    return int(args.func(args))
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -193,26 +415,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status (0); invalid arguments exit with status 2 (``SystemExit``).
+        The exit status: 0 when done, 75 when another run is writing the same ``--out``,
+        ``128 + n`` when stopped by signal ``n`` (SIGINT, SIGTERM, SIGHUP), 141 when
+        standard output was closed early. Invalid arguments and refused output folders
+        exit with status 2 (``SystemExit``); other errors propagate.
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not hasattr(args, "func"):
-        parser.print_help()
-        return 0
-    if getattr(args, "inputs", 1) < 1:
-        parser.error(f"--inputs must be an integer >= 1; got {args.inputs}")
-    if getattr(args, "seeks", 1) < 1:
-        parser.error(f"--seeks must be an integer >= 1; got {args.seeks}")
-    if getattr(args, "seed", 0) < 0:
-        parser.error(f"--seed must be an integer >= 0; got {args.seed}")
-    if getattr(args, "resonance_hz", None) is not None and not args.resonance_hz > 0:
-        parser.error(f"--resonance-hz must be > 0; got {args.resonance_hz}")
-    if getattr(args, "zeta", None) is not None and not args.zeta > 0:
-        parser.error(f"--zeta must be > 0; got {args.zeta}")
-    if args.func is _reproduce:
-        return _reproduce(args, parser)
-    return int(args.func(args))
+    try:
+        with handle_signals():
+            try:
+                status = _run(argv)
+            except SystemExit:  # --help or an error: what was printed must still get out
+                sys.stdout.flush()
+                raise
+            sys.stdout.flush()
+        return status
+    except Interrupted as exc:
+        _say(f"multirate: stopped by {exc.name}{exc.detail}")
+        return 128 + exc.signum
+    except KeyboardInterrupt:  # no handlers (not the main thread): Ctrl-C all the same
+        _say("multirate: stopped by SIGINT")
+        return 130
+    except BrokenPipeError:  # e.g. `multirate demo | head -1`: the reader has gone
+        _silence_stdout()
+        return _EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

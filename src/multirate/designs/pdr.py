@@ -12,7 +12,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._blas import deterministic
 from .._validation import readonly
-from ..models.lifting import LiftedPlant, checked_inverse, lift, scaled_condition
+from ..models.lifting import (
+    LiftedPlant,
+    checked_inverse,
+    design_condition,
+    lift,
+    state_scale,
+)
 from ..models.plant import Plant, PlantLike, as_plant
 from ..models.timing import FrameTiming, as_timing
 from ..signals.disturbance import augment
@@ -55,7 +61,8 @@ class DisturbanceRejectionController:
     regulator : MatchContinuous or PlaceFramePoles
         The rule used for ``F_p``.
     condition_number : float
-        Scaled condition number of ``B_tilde_p``: rejection at the evaluation instants
+        Condition number of ``B_tilde_p`` (as ``design_condition`` defines it): rejection
+        at the evaluation instants
         holds to about ``condition_number x 2.2e-16`` relative (warns above 1e8, refused
         above 1e10).
     """
@@ -247,7 +254,8 @@ def design_pdr(
     A_tp = L.A_tilde[rows, :n]
     A_tpd = L.A_tilde[rows, n:]
     B_tp = L.B_tilde[rows]
-    Binv = checked_inverse(B_tp, "B_tilde_p", t_, n)
+    d_p = state_scale(p.A)
+    Binv = checked_inverse(B_tp, "B_tilde_p", t_, n, d_p)
     F_d = -Binv @ A_tpd
 
     # ------------------------------------------------------------- regulator
@@ -294,5 +302,5 @@ def design_pdr(
         observer=obs,
         feedback=feedback,
         regulator=regulator,
-        condition_number=scaled_condition(B_tp),
+        condition_number=design_condition(B_tp, d_p),
     )

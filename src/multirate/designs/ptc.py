@@ -14,7 +14,7 @@ from .._blas import deterministic
 from .._recursion import propagate
 from .._validation import as_vector, check_integer, check_scalar, readonly
 from ..models.discretize import response_from_rest
-from ..models.lifting import LiftedPlant, lift, scaled_condition
+from ..models.lifting import LiftedPlant, lift
 from ..models.plant import PlantLike
 from ..models.systems import DiscreteLike, as_discrete, fir, static_gain
 from ..models.timing import FrameTiming
@@ -74,9 +74,9 @@ class PerfectTrackingController:
     F : ndarray, shape (N, n)
     K : ndarray, shape (N, n M)
     condition_number : float
-        Scaled condition number of ``B_tilde`` (rows and columns at unit norm, so free of
-        units). Perfect tracking holds at the evaluation instants to about
-        ``condition_number x 2.2e-16`` relative; designs above 1e8 warn
+        Condition number of ``B_tilde`` as :func:`multirate.models.lifting.design_condition`
+        defines it. Perfect tracking holds at the evaluation instants to about
+        ``condition_number x 2.2e-16`` of the desired state's size; designs above 1e8 warn
         (:class:`multirate.IllConditionedDesignWarning`), above 1e10 they are refused.
     """
 
@@ -391,5 +391,5 @@ def design_ptc(plant: PlantLike, timing: FrameTiming) -> PerfectTrackingControll
         lifted=L,
         F=readonly(-Binv @ L.A_tilde),
         K=readonly(Binv),
-        condition_number=scaled_condition(L.B_tilde),
+        condition_number=L.B_tilde_condition(),
     )

@@ -6,12 +6,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from .._recursion import propagate
 from .._validation import as_vector, check_integer, check_scalar, fmt, readonly
-from ..models.lifting import lift
+from ..models.lifting import LiftedPlant, lift
 from ..models.plant import Plant, PlantLike, as_plant
 from ..models.timing import FrameTiming
 from ..signals.trajectory import Trajectory
@@ -131,10 +132,14 @@ class ZeroPhaseController:
         """
         f = as_vector("freq_hz", freq_hz)
         zi = np.exp(-2j * np.pi * f * self.period)  # z^-1 on the unit circle
-        num, den = self._filter_coefficients()
-        H = np.polyval(num[::-1], zi) / np.polyval(den[::-1], zi)
+        A = np.polyval(self.A[::-1], zi)
+        # the filter A B_u* / (B_a B_u(1)^2) with its numerator evaluated factor by factor,
+        # so that A cancels the model's A to rounding even next to a multiple pole at z = 1
+        # (1/s^5 at w T = 0.02: A ~ 3e-9, where Horner on the product A B_u* loses 1e-6)
+        bu1 = float(np.sum(self.B_u))
+        H = A * np.polyval(self.B_u, zi) / bu1**2 / np.polyval(self.B_a[::-1], zi)
         Bfull = np.convolve(self.B_a, self.B_u)
-        P = zi**self.d * np.polyval(Bfull[::-1], zi) / np.polyval(self.A[::-1], zi)
+        P = zi**self.d * np.polyval(Bfull[::-1], zi) / A
         return P * H * zi ** (-self.preview)
 
     def feedforward(
@@ -242,6 +247,12 @@ def design_zpetc(plant: PlantLike, period: float, *, margin: float = 0.1) -> Zer
     -------
     ZeroPhaseController
 
+    Raises
+    ------
+    ValueError
+        If the sampled plant is not strictly proper (``d < 1``: a feedthrough without a
+        delay of at least one sample) or its input does not reach its output.
+
     Notes
     -----
     With ``P(z^-1) = z^-d B_a(z^-1) B_u(z^-1) / A(z^-1)``, the feedforward is
@@ -249,6 +260,30 @@ def design_zpetc(plant: PlantLike, period: float, *, margin: float = 0.1) -> Zer
     ``B_u*(z^-1) = z^-s B_u(z)`` reverses the coefficients of ``B_u`` (degree ``s``).
     The command response is ``B_u(z^-1) B_u(z) / B_u(1)^2``: real on the unit circle
     (zero phase) and 1 at DC; with no uncancelled zero it is exact inversion.
+
+    *The model.* ``P`` is the exact single-rate frame model of :func:`multirate.lift`
+    (``N = M = 1``), whose state holds the inputs still in flight. A delay of
+    ``tau = (m + eps) T`` reaches the plant state through at most two of them, the inputs
+    of ``m`` and ``m + 1`` samples ago; the younger ones are pure shifts. So
+    ``P = z^-k P_0``: ``k`` is counted exactly from the in-flight inputs that act (one whose
+    output sequence is below ``1e-10`` of the others', a delay within rounding of a whole
+    number of samples, does not), and ``P_0`` is the plant plus at most one state for the
+    fractional part. The relative degree is ``d = k + j`` with ``C_0 A_0^(j-1) B_0`` the
+    first Markov parameter of ``P_0`` that counts: not cancellation rounding (below
+    ``1e-10`` of its componentwise bound ``|C_0| |A_0|^(j-1) |B_0|``), and as the leading
+    numerator coefficient not below ``1e-10`` of the numerator's coefficient norm (a zero
+    beyond about 1e10, a delay just short of a whole sample: it is taken as one more
+    sample of delay, changing the model by less than that relative). For a delayed plant
+    that is ``d = 1 + floor(tau / T)``. The zeros are the finite generalized eigenvalues
+    of ``P_0``'s Rosenbrock pencil ``[[A_0, B_0], [C_0, D_0]] - z [[I, 0], [0, 0]]`` with
+    the states balanced and ``B_0``, ``C_0`` normalized (a small ``K T^n`` costs no
+    accuracy); they are not roots of a numerator polynomial (the Markov numerator
+    ``a * h``, ``a`` the characteristic polynomial, only judges the leading coefficient and
+    refines zeros beyond 1e3), and none is cancelled against the delay's poles. The gain
+    is that Markov parameter (fitted on the unit circle when leading coefficients were
+    dropped). ``A`` has the poles of ``P_0``: the plant's and, for a fractional delay, one
+    at the origin. A zero within ``1e-7`` of a plant pole (a plant that is not
+    minimal) is cancelled against it.
 
     Examples
     --------
@@ -263,17 +298,22 @@ def design_zpetc(plant: PlantLike, period: float, *, margin: float = 0.1) -> Zer
     if mg >= 1:
         raise ValueError(f"margin must be in [0, 1); got {mg}")
     L = lift(p, FrameTiming.uniform(T, inputs=1))
-    num, den = scipy.signal.ss2tf(L.frame_A, L.frame_B, L.frame_C, L.frame_D)
-    num = np.trim_zeros(np.real_if_close(num[0]), "f")
-    num = num[np.argmax(np.abs(num) > 1e-14 * np.max(np.abs(num))) :]
-    zeros = np.roots(num) if num.size > 1 else np.zeros(0)
-    poles = np.roots(den) if den.size > 1 else np.zeros(0)
-    # cancel common pole-zero pairs of the (non-minimal) lifted realization
-    zeros, poles = _cancel_common(zeros, poles)
-    gain = num[0]
-    d = poles.size - zeros.size
+    shift, n_frac, A0, B0, C0, D0 = _split_delay(L)
+    A0, B0, C0, D0, scale = _balanced(A0, B0, C0, D0)
+    j0, j, h, b = _relative_degree(A0, B0, C0, D0)
+    zeros = _polished(_pencil_zeros(A0, B0, C0, D0, A0.shape[0] - j), b)
+    if not np.all(np.isfinite(zeros)):  # beyond the pencil's reach: a delay in effect
+        j += int(np.sum(~np.isfinite(zeros)))
+        zeros = zeros[np.isfinite(zeros)]
+    # leading coefficients dropped: the gain that fits the full numerator on the circle
+    gain = (h[j] if j == j0 else _fitted_gain(b, zeros, j - j0)) * scale
+    d = shift + j
     if d < 1:
         raise ValueError("the sampled plant must be strictly proper (relative degree >= 1)")
+    # a zero that is also a plant pole is a mode of a non-minimal plant; the delay state's
+    # pole at the origin is structural (driven and seen: it acts) and never cancelled
+    zeros, poles = _cancel_common(zeros, np.linalg.eigvals(A0[: L.n, : L.n]))
+    poles = np.concatenate([poles, np.zeros(n_frac)])
     keep = np.abs(zeros) >= 1 - mg
     zu, za = zeros[keep], zeros[~keep]
     A = np.atleast_1d(np.real(np.poly(poles)))
@@ -292,9 +332,229 @@ def design_zpetc(plant: PlantLike, period: float, *, margin: float = 0.1) -> Zer
     )
 
 
+# An in-flight input whose output sequence is below this fraction of the largest one acts
+# for a sliver of the period only (a delay within rounding of a multiple of T): it is
+# dropped, as the lift drops inputs whose effect ends within its edge tolerance.
+_SLIVER = 1e-10
+# A Markov parameter below this fraction of its componentwise bound |C| |A|^(j-1) |B| is
+# cancellation rounding, not a coefficient of the model.
+_ROUNDING = 1e-10
+# Zeros beyond this modulus are refined on the Markov numerator (see _polished).
+_POLISH = 1e3
+# A leading numerator coefficient below this fraction of the coefficients' 2-norm is a
+# zero beyond 1e10: the model's relative degree is one more.
+_NEGLIGIBLE = 1e-10
+
+
+def _split_delay(
+    L: LiftedPlant,
+) -> tuple[int, int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    """``P = z^-shift P_0``: the shift and ``P_0 = (A0, B0, C0, D0)`` with ``n_frac`` delay states.
+
+    The frame state is ``[x; u[i - lag] for lag in past_inputs]``, a chain of pure shifts;
+    each remembered input (and the current one, lag 0) reaches the plant through a
+    column of ``frame_A`` (``frame_B``) and the output through ``frame_C`` (``frame_D``).
+    """
+    n = L.n
+    Phi = L.frame_A[:n, :n]
+    C = L.frame_C[0, :n]
+    lags = [0] + [lag for lag, _ in L.past_inputs]
+    G = np.column_stack([L.frame_B[:n, 0]] + [L.frame_A[:n, n + i] for i in range(len(lags) - 1)])
+    c = np.concatenate([L.frame_D[0, :1], L.frame_C[0, n:]])
+    # the output sequence each input causes: c_k, C g_k, C Phi g_k, ..., C Phi^n g_k
+    seq = [c]
+    v = G
+    for _ in range(n + 1):
+        seq.append(C @ v)
+        v = Phi @ v
+    size = np.linalg.norm(np.array(seq), axis=0)
+    if not np.max(size) > 0:
+        raise ValueError("the plant's input does not reach its sampled output")
+    acting = size > _SLIVER * np.max(size)
+    column = {lag: i for i, lag in enumerate(lags) if acting[i]}
+    shift, last = min(column), max(column)
+    n_frac = last - shift
+    m = n + n_frac
+    A0 = np.zeros((m, m))
+    B0 = np.zeros(m)
+    C0 = np.zeros(m)
+    A0[:n, :n] = Phi
+    C0[:n] = C
+    D0 = 0.0
+    if shift in column:
+        B0[:n] = G[:, column[shift]]
+        D0 = float(c[column[shift]])
+    # delay state w_k = u[i - shift - k], k = 1..n_frac, at index n + k - 1
+    for k in range(1, n_frac + 1):
+        if k == 1:
+            B0[n] = 1.0
+        else:
+            A0[n + k - 1, n + k - 2] = 1.0
+        if shift + k in column:
+            A0[:n, n + k - 1] = G[:, column[shift + k]]
+            C0[n + k - 1] = c[column[shift + k]]
+    return shift, n_frac, A0, B0, C0, D0
+
+
+def _balanced(
+    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float, float]:
+    """Balanced states, unit-norm ``B`` and ``C``: ``G(z) = scale * G_scaled(z)``.
+
+    The zeros do not change under a state scaling nor under scaling ``B`` and ``C``
+    apart, so both are used: the states are balanced (Osborne) on ``[[A, B], [C, D]]``
+    with ``B`` and ``C`` normalized, and ``B`` and ``C`` normalized again, until the
+    scaling settles. A small ``K T^n`` then leaves no entry tiny by units alone.
+    """
+    m = A.shape[0]
+    scale = 1.0
+    for _ in range(20):
+        b = float(np.linalg.norm(B)) or 1.0
+        c = float(np.linalg.norm(C)) or 1.0
+        B, C, D, scale = B / b, C / c, D / (b * c), scale * b * c
+        S = np.zeros((m + 1, m + 1))
+        S[:m, :m], S[:m, m], S[m, :m], S[m, m] = A, B, C, D
+        s = _balancing(S)
+        if np.all(s == s[m]):
+            break
+        sx = s[:m] / s[m]  # powers of 2: exact
+        A = A * sx[None, :] / sx[:, None]
+        B = B / sx
+        C = C * sx
+    return A, B, C, D, scale
+
+
+def _balancing(S: NDArray[np.float64], sweeps: int = 200) -> NDArray[np.float64]:
+    """Powers of 2 ``s`` that balance ``diag(s)^-1 S diag(s)`` (Osborne, off-diagonal 2-norms).
+
+    LAPACK's ``gebal`` stops early on the triangular ``e^{A T}`` of an integrator chain
+    (it leaves ``1/s^4`` at ``T = 1 ms`` with entries from 1 to 4e-14); the input and
+    output couplings in the last row and column close the cycle that lets plain
+    Osborne sweeps equalize every state's row and column.
+    """
+    M = np.abs(S)
+    np.fill_diagonal(M, 0.0)
+    s = np.ones(M.shape[0])
+    for _ in range(sweeps):
+        changed = False
+        for i in range(M.shape[0]):
+            c, r = float(np.linalg.norm(M[:, i])), float(np.linalg.norm(M[i, :]))
+            if c == 0.0 or r == 0.0:
+                continue
+            f = 2.0 ** np.round(0.5 * np.log2(r / c))
+            if f != 1.0 and c * f + r / f < 0.95 * (c + r):
+                M[:, i] *= f
+                M[i, :] /= f
+                s[i] *= f
+                changed = True
+        if not changed:
+            break
+    return s
+
+
+def _markov(
+    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: float, count: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Markov parameters ``h_0 = D, h_j = C A^(j-1) B`` (j <= count) and their bounds."""
+    h = np.empty(count + 1)
+    bound = np.empty(count + 1)
+    h[0], bound[0] = D, abs(D)
+    v, w = B, np.abs(B)
+    absA, absC = np.abs(A), np.abs(C)
+    for j in range(1, count + 1):
+        h[j], bound[j] = C @ v, absC @ w
+        v, w = A @ v, absA @ w
+    return h, bound
+
+
+def _relative_degree(
+    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: float
+) -> tuple[int, int, NDArray[np.float64], NDArray[np.float64]]:
+    """``(j0, j, h, b)``: the first Markov parameter that is not rounding (``j0``) and the
+    first that counts (``j``), ``h_0 .. h_m`` (m states), and the numerator ``b`` that
+    ``h_j0`` leads (ascending powers of ``z^-1`` after ``z^-j0``; its roots are the zeros).
+
+    ``h_j`` counts when it is not cancellation rounding (above ``_ROUNDING`` of its
+    componentwise bound) and, as the leading coefficient of the numerator
+    ``b = a * h_(j..)`` (``a`` the characteristic polynomial), is not negligible against
+    the numerator's coefficient 2-norm (its RMS on the unit circle): below ``_NEGLIGIBLE``
+    of it the term changes the model by less than that relative, and the zero it makes
+    lies beyond ``1 / _NEGLIGIBLE``, past what the pencil resolves (a delay just short of
+    a whole sample acting on a plant of high relative degree).
+    """
+    m = A.shape[0]
+    h, bound = _markov(A, B, C, D, m)
+    a = np.poly(A)
+    counted = np.flatnonzero(np.abs(h) > _ROUNDING * bound)
+    for j in counted:
+        b = np.convolve(a, h[j:])[: m - j + 1]
+        if abs(b[0]) > _NEGLIGIBLE * np.linalg.norm(b):
+            j0 = int(counted[0])
+            return j0, int(j), h, np.convolve(a, h[j0:])[: m - j0 + 1]
+    # Cayley-Hamilton: with h_0 .. h_m all zero every Markov parameter vanishes
+    raise ValueError("the plant's input does not reach its sampled output")
+
+
+def _pencil_zeros(
+    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: float, count: int
+) -> NDArray[np.complex128]:
+    """The ``count`` finite generalized eigenvalues of the Rosenbrock pencil, largest first."""
+    if count <= 0:
+        return np.zeros(0, dtype=complex)
+    m = A.shape[0]
+    M = np.zeros((m + 1, m + 1))
+    M[:m, :m], M[:m, m], M[m, :m], M[m, m] = A, B, C, D
+    N = np.diag(np.r_[np.ones(m), 0.0])
+    alpha, beta = scipy.linalg.eigvals(M, N, homogeneous_eigvals=True)
+    # the infinite eigenvalues (beta ~ 0) are the least finite; keep the others
+    finite = np.abs(beta) / np.hypot(np.abs(alpha), np.abs(beta))
+    pick = np.argsort(-finite, kind="stable")[:count]
+    z = np.asarray(alpha[pick] / beta[pick], dtype=complex)
+    return z[np.lexsort((z.imag, z.real, -np.abs(z)))]
+
+
+def _polished(zeros: NDArray[np.complex128], b: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """Large zeros refined by Newton steps on ``w = 1/z`` of the Markov numerator ``b``.
+
+    The pencil gives a zero ``z`` to about ``eps |z|`` relative (its infinite eigenvalues
+    are near), which for a zero of 1e9 is a 1e-7 error in the model's gain ``h_d z``.
+    In ``w`` the zero is a small root of ``b[0] + b[1] w + ...``, fixed by the accurate
+    leading Markov parameters.
+    """
+    out = zeros.copy()
+    f = b[::-1]  # ascending powers of z = descending powers of w
+    df = np.polyder(f)
+    for i in np.flatnonzero(np.abs(zeros) > _POLISH):
+        w = 1 / zeros[i]
+        for _ in range(8):
+            slope = np.polyval(df, w)
+            if slope == 0:
+                break
+            step = np.polyval(f, w) / slope
+            w = w - step
+            if not abs(step) > 1e-15 * abs(w):
+                break
+        if np.isfinite(w) and w != 0 and abs(1 / w - zeros[i]) < 1e-3 * abs(zeros[i]):
+            out[i] = 1 / w
+    return out
+
+
+def _fitted_gain(b: NDArray[np.float64], zeros: NDArray[np.complex128], k: int) -> float:
+    """Real ``g`` with ``g z^-k prod(1 - zeta z^-1)`` closest to ``b(z^-1)`` on the unit circle.
+
+    When the ``k`` leading coefficients of ``b`` are dropped (zeros beyond 1e10), ``h_j``
+    alone misses the gain by about ``sum(zeros) / zeta_big``; the fit leaves ``1 / zeta_big``.
+    """
+    zi = np.exp(-2j * np.pi * (np.arange(16) + 0.5) / 16)
+    n = np.polyval(b[::-1], zi)
+    q = zi**k * np.polyval(np.poly(zeros), 1 / zi) * zi**zeros.size  # prod(1 - zeta z^-1)
+    return float(np.real(np.vdot(q, n)) / np.real(np.vdot(q, q)))
+
+
 def _cancel_common(
     zeros: NDArray[np.inexact[Any]], poles: NDArray[np.inexact[Any]], tol: float = 1e-7
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """Drop zero-pole pairs closer than ``tol`` (relative): modes of a non-minimal plant."""
     zl, pl = list(zeros), list(poles)
     for zv in list(zl):
         for i, pv in enumerate(pl):

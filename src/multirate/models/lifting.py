@@ -20,7 +20,7 @@ from .timing import FrameTiming, as_timing
 if TYPE_CHECKING:
     import control
 
-__all__ = ["LiftedPlant", "lift", "scaled_condition"]
+__all__ = ["LiftedPlant", "design_condition", "lift", "scaled_condition"]
 
 # A delayed input whose effect ends within this fraction of a frame after the frame
 # instant carries no state (guards against rounding when tau is a multiple of T_f/N).
@@ -215,6 +215,15 @@ class LiftedPlant:
 
         return control.ss(self.frame_A, self.frame_B, self.frame_C, self.frame_D, self.period)
 
+    def B_tilde_condition(self) -> float:
+        """The condition number perfect tracking is judged by (see :func:`design_condition`).
+
+        Returns
+        -------
+        float
+        """
+        return design_condition(self.B_tilde, state_scale(self.plant.A))
+
     def B_tilde_inverse(self) -> NDArray[np.float64]:
         """``B_tilde^{-1}``, checked: the inverse every perfect design needs.
 
@@ -230,7 +239,9 @@ class LiftedPlant:
             If ``B_tilde`` is singular or nearly so; the message gives its condition
             number and the evaluation instant with too few input changes before it.
         """
-        return checked_inverse(self.B_tilde, "B_tilde", self.timing, self.n)
+        return checked_inverse(
+            self.B_tilde, "B_tilde", self.timing, self.n, state_scale(self.plant.A)
+        )
 
     def __repr__(self) -> str:
         return (
@@ -419,7 +430,11 @@ def _state_map(
 
 
 def checked_inverse(
-    matrix: NDArray[np.float64], name: str, timing: FrameTiming, n: int
+    matrix: NDArray[np.float64],
+    name: str,
+    timing: FrameTiming,
+    n: int,
+    state_scale: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Inverse of a lifted input matrix, with errors that explain what went wrong.
 
@@ -433,6 +448,9 @@ def checked_inverse(
         The timing it comes from (to explain a singular matrix).
     n : int
         Plant order.
+    state_scale : ndarray, shape (n,), optional
+        Scale of each state coordinate (the balancing of ``A``); see
+        :func:`design_condition`.
 
     Returns
     -------
@@ -445,7 +463,7 @@ def checked_inverse(
     ValueError
         If the matrix is not square, naming the ``N`` or ``M`` that works.
     SingularDesignError
-        Above a scaled condition number of 1e10.
+        Above a condition number (:func:`design_condition`) of 1e10.
 
     Warns
     -----
@@ -463,7 +481,8 @@ def checked_inverse(
             f"{name} must be square for a perfect design (N = n M); got N = {timing.N}, "
             f"n = {n}, M = {timing.M}, so {name} is {rows} x {cols}: {hint}"
         )
-    scaled, r, c, cond = _equilibrated(matrix)
+    scaled, r, c, _ = _equilibrated(matrix)
+    cond = design_condition(matrix, state_scale)
     if not np.isfinite(cond) or cond > _COND_LIMIT:
         counts = [int(np.sum(timing.mu[:-1] < nu_k - 1e-12)) for nu_k in timing.nu]
         short = [k + 1 for k, c_k in enumerate(counts) if c_k < n * (k + 1)]
@@ -480,14 +499,14 @@ def checked_inverse(
                 "so the plant itself is (nearly) uncontrollable, or two instants are too close"
             )
         raise SingularDesignError(
-            f"{name} is singular or nearly so (scaled condition number {cond:.3g} > "
+            f"{name} is singular or nearly so (condition number {cond:.3g} > "
             f"{_COND_LIMIT:.0e}); {cause}. mu = {fmt(timing.mu)}, nu = {fmt(timing.nu)}",
             cond,
         )
     if cond > _WARN_COND:
         warnings.warn(
             IllConditionedDesignWarning(
-                f"{name} has scaled condition number {cond:.3g}: perfect tracking / rejection "
+                f"{name} has condition number {cond:.3g}: perfect tracking / rejection "
                 f"holds at the evaluation instants only to about {cond * _EPS:.1g} relative "
                 "(condition number x machine epsilon). Fewer or better spread evaluation "
                 "instants (nu), or input changes (mu) spread over the frame, lower it.",
@@ -515,6 +534,58 @@ def scaled_condition(matrix: NDArray[np.float64]) -> float:
         amperes): this is the number the perfect designs are judged by.
     """
     return _equilibrated(matrix)[3]
+
+
+def state_scale(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The diagonal ``d`` that balances ``A`` (``diag(d)^-1 A diag(d)``), powers of 2.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    import scipy.linalg
+
+    return np.asarray(
+        scipy.linalg.matrix_balance(A, permute=False, separate=True)[1][0], dtype=np.float64
+    )
+
+
+def design_condition(
+    matrix: NDArray[np.float64], state_scale: NDArray[np.float64] | None = None
+) -> float:
+    """The condition number a perfect design is judged by: the larger of two measures.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (n M, N)
+        ``B_tilde`` (or its plant block), rows in blocks of the ``n`` states.
+    state_scale : ndarray, shape (n,), optional
+        Scale of each state coordinate (:func:`state_scale` of ``A``).
+
+    Returns
+    -------
+    float
+        ``max(cond(R B C), cond(S^-1 B C'))``: the first with rows and columns at unit
+        norm (free of units), the second with the states in balanced coordinates and only
+        the columns (inputs) equilibrated. The second bounds the tracking error relative
+        to the size of the desired state, about ``condition x 2.2e-16``; row equilibration
+        alone can hide a matrix whose rows span many orders of magnitude (a state the
+        inputs barely reach within a frame), which then tracks to 1e-2 instead of 1e-9.
+    """
+    cond = _equilibrated(matrix)[3]
+    if state_scale is not None:
+        reps = matrix.shape[0] // state_scale.size
+        rows = matrix / np.tile(state_scale, reps)[:, None]
+        cols = np.linalg.norm(rows, axis=0)
+        if np.all(cols > 0):
+            cond = max(cond, float(np.linalg.cond(rows / cols)))
+        else:
+            cond = float("inf")
+    return cond
 
 
 def _equilibrated(

@@ -551,9 +551,25 @@ def _sections(
         a = np.real(np.poly(pg))
         b = np.real(np.poly(np.array(taken[i], dtype=np.complex128))) if taken[i] else np.ones(1)
         row = np.zeros(6)
-        row[3 - b.size : 3] = b * (k if i == 0 else 1.0)
+        row[3 - b.size : 3] = b
         row[6 - a.size :] = a
         rows.append(row)
+    # each section at unit gain at its own natural frequency, the overall gain spread
+    # evenly over them: the states of the chain then have comparable sizes (with all of
+    # the gain in one section they span tens of orders of magnitude)
+    total = float(k)
+    for row in rows:
+        a0, a1, a2 = (float(v) for v in row[3:])
+        w = float(np.sqrt(abs(a2))) if a0 else abs(a2)
+        w = w if w > 0 else (abs(a1) if a1 else 1.0)
+        s = 1j * w
+        h = float(abs(np.polyval(row[:3], s) / np.polyval(row[3:], s)))
+        h = h if np.isfinite(h) and h > 0 else 1.0
+        row[:3] /= h
+        total *= h
+    share = abs(total) ** (1.0 / len(rows))
+    for i, row in enumerate(rows):
+        row[:3] *= share * (np.sign(total) if i == 0 else 1.0)
     return rows
 
 

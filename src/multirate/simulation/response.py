@@ -112,7 +112,9 @@ def open_loop_response(
         te = as_vector("times", times)
         rel = te - t0
         t_hi = n_frames * T + lifted.delay  # the last frame's inputs fix the state until then
-        if np.any(rel < -1e-12 * T) or np.any(rel > t_hi + 1e-12 * T):
+        # rounding of absolute instants grows with their size (long preview: t0 = -20 s)
+        slack = 1e-12 * T + 8 * np.finfo(float).eps * max(abs(t0), abs(t0 + t_hi))
+        if np.any(rel < -slack) or np.any(rel > t_hi + slack):
             raise ValueError(
                 f"times must lie in [t0, t0 + frames T_f + tau] = [{t0:.6g}, {t0 + t_hi:.6g}]"
                 f" s; got {fmt(te)}"
