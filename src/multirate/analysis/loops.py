@@ -299,7 +299,11 @@ def sinusoidal_steady_state(
     H = L.frame_C[0]
     A_cl, b, _ = _runout_loop(loop)
     if loop.spectral_radius() >= 1.0:
-        raise ValueError("the loop is not stable: a steady state does not exist")
+        raise ValueError(
+            "the loop is not stable with this feedback (closed-loop spectral radius "
+            f"{float(loop.spectral_radius()):.6g} >= 1): a steady state does not exist; check the "
+            "feedback's sign (u = u0 + C2 (y_meas - y0))"
+        )
     n_z, q = L.n_z, loop.feedback.nstates
     SD, SC = loop.spread @ loop.feedback.D, loop.spread @ loop.feedback.C
     z1 = np.exp(1j * 2 * np.pi * f * T)

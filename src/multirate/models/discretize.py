@@ -67,7 +67,7 @@ def zoh_blocks(
     block[:, :n, n:] = B
     block *= uniq[:, None, None]
     if uniq.size:
-        with single_threaded_blas():
+        with single_threaded_blas(), np.errstate(over="ignore", invalid="ignore"):
             E = scipy.linalg.expm(block)
     else:
         E = block

@@ -12,7 +12,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import IllConditionedDesignWarning, SingularDesignError, fmt, readonly
+from .._validation import (
+    IllConditionedDesignWarning,
+    SingularDesignError,
+    as_vector,
+    fmt,
+    readonly,
+)
 from .discretize import response_from_rest
 from .plant import Plant, PlantLike, as_plant
 from .timing import FrameTiming, as_timing
@@ -169,7 +175,7 @@ class LiftedPlant:
         ndarray, shape (k, n, n_z + N)
             ``x(i T_f + s) = Psi[k] @ concatenate([z[i], u[i]])``, exact.
         """
-        s = np.asarray(offsets, dtype=float).reshape(-1)
+        s = as_vector("offsets", offsets, finite=False)
         hi = self.period + self.delay
         if np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > hi * (1 + 1e-12)):
             raise ValueError(
@@ -191,7 +197,7 @@ class LiftedPlant:
             Includes the feedthrough ``D`` of the input acting at that instant (the hold
             is right-continuous).
         """
-        s = np.asarray(offsets, dtype=float).reshape(-1)
+        s = as_vector("offsets", offsets, finite=False)
         psi = self.state_map(s)
         out = np.einsum("ij,kjm->kim", self.plant.C, psi)
         if np.any(self.plant.D):
@@ -355,6 +361,12 @@ def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
     frame_C[0, n:] = p.D[0, 0] * acting[:n_p]
     frame_D = p.D[0, 0] * acting[n_p:].astype(float).reshape(1, N)
 
+    if not all(np.all(np.isfinite(m)) for m in (A, B, A_tilde, B_tilde, frame_A, frame_B, E)):
+        raise ValueError(
+            f"the frame period T_f = {T:.6g} s is too long for this plant: its exponentials "
+            f"overflow (fastest growth rate {float(np.max(np.linalg.eigvals(p.A).real)):.6g} "
+            "1/s); is the period in seconds?"
+        )
     return LiftedPlant(
         plant=p,
         timing=t,

@@ -238,7 +238,14 @@ class Plant:
             )
         if k == 0.0:
             raise ValueError("gain must be nonzero (the input would not reach the output)")
-        A, B, C, D = _cascade(z, p, k)
+        with np.errstate(over="ignore", invalid="ignore"):
+            A, B, C, D = _cascade(z, p, k)
+        if not all(np.all(np.isfinite(m)) for m in (A, B, C, D)):
+            raise ValueError(
+                f"zeros, poles and gain overflow double precision when realized (gain {k:g}, "
+                f"largest root {float(np.max(np.abs(np.concatenate([z, p])))):g}); rescale "
+                "the time or output unit"
+            )
         return cls(A, B, C, D, delay=delay)
 
     @classmethod
@@ -483,7 +490,13 @@ def _polished_roots(coeffs: NDArray[np.float64]) -> NDArray[np.complex128]:
 
 def _roots(name: str, value: ArrayLike) -> NDArray[np.complex128]:
     """Roots as a complex vector, checked to be finite and closed under conjugation."""
-    r = np.atleast_1d(np.asarray(value))
+    try:
+        r = np.atleast_1d(np.asarray(value))
+    except ValueError:
+        raise ValueError(
+            f"{name} must be a 1-D array of (complex) numbers; got nested sequences of "
+            f"different lengths: {fmt(value)}"
+        ) from None
     if r.dtype.kind not in "iufc" or r.ndim != 1:
         raise TypeError(f"{name} must be a 1-D array of (complex) numbers; got {fmt(value)}")
     r = r.astype(np.complex128)

@@ -140,10 +140,13 @@ def random_multisine(
     """
     r = check_scalar("rms", rms, nonnegative=True)
     k = check_integer("lines", lines, minimum=1)
-    lo = check_scalar("band_hz[0]", band_hz[0], positive=True, unit="Hz")
-    hi = check_scalar("band_hz[1]", band_hz[1], positive=True, unit="Hz")
+    band = as_vector("band_hz", band_hz, size=2)
+    lo = check_scalar("band_hz[0]", band[0], positive=True, unit="Hz")
+    hi = check_scalar("band_hz[1]", band[1], positive=True, unit="Hz")
     if hi <= lo:
         raise ValueError(f"band_hz must be (low, high) with low < high; got {band_hz!r}")
+    if not (rng is None or isinstance(rng, np.random.Generator)):
+        rng = check_integer("rng", rng, minimum=0)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     f = np.sort(gen.uniform(lo, hi, k))
     p = gen.uniform(0, 2 * np.pi, k)

@@ -13,7 +13,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_vector, check_integer, check_scalar, fmt, readonly
+from .._validation import as_array, as_vector, check_integer, check_scalar, fmt, readonly
 from .results import SimulationResult
 
 __all__ = [
@@ -65,10 +65,7 @@ def settling_time(
     tt = as_vector("t", t)
     if np.any(np.diff(tt) < 0):
         raise ValueError(f"t must be non-decreasing; got {fmt(tt)}")
-    raw = np.asarray(remaining)
-    if raw.dtype.kind not in "iuf":
-        raise TypeError(f"remaining must be an array of real numbers; got dtype {raw.dtype}")
-    rem = raw.astype(np.float64, copy=False)  # NaN allowed: a diverged run never settles
+    rem = as_array("remaining", remaining, finite=False)  # NaN: a diverged run never settles
     if rem.shape[-1:] != tt.shape:
         raise ValueError(f"remaining must end with the length of t, {tt.size}; got {rem.shape}")
     tol = check_scalar("tolerance", tolerance, positive=True)
@@ -217,8 +214,8 @@ def tracking_error(
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result must be a SimulationResult; got {type(result).__name__}")
-    lo = -np.inf if start is None else start
-    hi = np.inf if stop is None else stop
+    lo = -np.inf if start is None else check_scalar("start", start, unit="s")
+    hi = np.inf if stop is None else check_scalar("stop", stop, unit="s")
 
     def stats(t: NDArray[np.float64], e: NDArray[np.float64]) -> tuple[PerRun, PerRun]:
         sel = (t >= lo) & (t <= hi)
@@ -279,7 +276,9 @@ def pes_statistics(
     >>> round(float(s.rro_pp), 6), round(float(s.nrro_3sigma), 6)
     (2.0, 0.0)
     """
-    x = np.asarray(pes, dtype=float)
+    x = as_array("pes", pes, finite=False)
+    if x.ndim < 1:
+        raise ValueError(f"pes must be an array of samples (..., P); got the scalar {fmt(pes)}")
     spr = check_integer("samples_per_revolution", samples_per_revolution, minimum=2)
     d = check_integer("discard", discard, minimum=0)
     x = x[..., d:]

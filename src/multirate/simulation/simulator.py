@@ -268,7 +268,7 @@ def _initial(
     out = np.zeros((*batch, size))
     if value is None:
         return out
-    X = np.asarray(value, dtype=float)
+    X = as_array(name, value, finite=False)
     if X.shape[-1:] != (size,) or X.ndim > 2 or not np.all(np.isfinite(X)):
         raise ValueError(
             f"{name} must be finite with shape ({size},) or (runs, {size}) {what}; got shape "
@@ -456,6 +456,13 @@ def simulate(
     """
     t_ = as_timing(timing)
     T, N = t_.period, t_.N
+    if fine is not None and offsets is None:
+        if isinstance(fine, bool) or not isinstance(fine, numbers.Integral):
+            raise TypeError(
+                f"fine must be an integer number of points per input interval or None; got "
+                f"{type(fine).__name__} {fmt(fine)} (explicit instants go in offsets=)"
+            )
+        check_integer("fine", fine, minimum=1)
     dist = Disturbances() if disturbances is None else disturbances
     if not isinstance(dist, Disturbances):
         raise TypeError(f"disturbances must be a multirate Disturbances; got {type(dist).__name__}")
