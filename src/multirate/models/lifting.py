@@ -363,9 +363,11 @@ def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
 
     if not all(np.all(np.isfinite(m)) for m in (A, B, A_tilde, B_tilde, frame_A, frame_B, E)):
         raise ValueError(
-            f"the frame period T_f = {T:.6g} s is too long for this plant: its exponentials "
-            f"overflow (fastest growth rate {float(np.max(np.linalg.eigvals(p.A).real)):.6g} "
-            "1/s); is the period in seconds?"
+            f"the matrix exponentials of this plant over the frame period T_f = {T:.6g} s "
+            "overflow: is the period in seconds (fastest growth rate "
+            f"{float(np.max(np.linalg.eigvals(p.A).real)):.6g} 1/s), and is the realization "
+            "well scaled (a companion form of a high-order plant is not; enter it as a "
+            "transfer function or zeros/poles/gain instead)?"
         )
     return LiftedPlant(
         plant=p,
