@@ -166,7 +166,7 @@ class Plant:
             clearly worse than the companion form on a frequency grid spanning the
             roots. The cascade stays exact for lightly damped modes spread over decades
             (a companion form loses about a digit per mode there: 1e-4 relative at order
-            6, 1e-1 at 8, all NaN from 16); the companion form is the better one for
+            6, 1e-1 at 8, overflow from 16); the companion form is the better one for
             repeated roots such as ``(tau s + 1)^4``, whose computed roots scatter.
 
         Examples
