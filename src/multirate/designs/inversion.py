@@ -23,7 +23,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_vector, fmt, readonly
-from ..models.plant import Plant, PlantLike, as_plant
+from ..models.plant import Plant, PlantLike, as_plant, balanced
 from ..signals.generator import LTIGenerator
 from ..signals.trajectory import Trajectory
 
@@ -200,9 +200,8 @@ def stable_inverse(plant: PlantLike, trajectory: Trajectory) -> StableInverse:
     g = _generator(trajectory)
     # work in balanced coordinates x = D x_b (an exact diagonal similarity): the normal
     # form of a badly scaled realization (a modal form [q, q'] with w^2 ~ 1e9) loses digits
-    _, (dscale, _) = scipy.linalg.matrix_balance(plant.A, permute=False, separate=True)
-    A = plant.A * dscale[None, :] / dscale[:, None]
-    b, c = plant.B[:, 0] / dscale, plant.C[0] * dscale
+    A, B_b, C_b, dscale = balanced(plant.A, plant.B, plant.C)
+    b, c = B_b[:, 0], C_b[0]
     rows = [c]
     for _ in range(r - 1):
         rows.append(rows[-1] @ A)

@@ -20,7 +20,7 @@ from .._validation import (
     readonly,
 )
 from .discretize import response_from_rest
-from .plant import Plant, PlantLike, as_plant
+from .plant import Plant, PlantLike, as_plant, state_scale
 from .timing import FrameTiming, as_timing
 
 if TYPE_CHECKING:
@@ -548,24 +548,6 @@ def scaled_condition(matrix: NDArray[np.float64]) -> float:
         amperes): this is the number the perfect designs are judged by.
     """
     return _equilibrated(matrix)[3]
-
-
-def state_scale(A: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The diagonal ``d`` that balances ``A`` (``diag(d)^-1 A diag(d)``), powers of 2.
-
-    Parameters
-    ----------
-    A : ndarray, shape (n, n)
-
-    Returns
-    -------
-    ndarray, shape (n,)
-    """
-    import scipy.linalg
-
-    return np.asarray(
-        scipy.linalg.matrix_balance(A, permute=False, separate=True)[1][0], dtype=np.float64
-    )
 
 
 def design_condition(

@@ -380,19 +380,45 @@ class Plant:
         )
 
 
-def _balance(
-    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Exact diagonal similarity (powers of 2) that balances ``A``; B and C follow."""
+def state_scale(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The diagonal ``d`` that balances ``A`` (``diag(d)^-1 A diag(d)``), powers of 2.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        An exact similarity in floating point: balancing loses no digits.
+    """
     import scipy.linalg
 
-    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    # + 0.0: no negative zeros
-    return (
-        A * scale[None, :] / scale[:, None] + 0.0,
-        B / scale[:, None] + 0.0,
-        C * scale[None, :] + 0.0,
+    return np.asarray(
+        scipy.linalg.matrix_balance(A, permute=False, separate=True)[1][0], dtype=np.float64
     )
+
+
+def balanced(
+    A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(A_b, B_b, C_b, d)`` in the balanced coordinates ``x = diag(d) x_b``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+    B : ndarray, shape (n, k)
+    C : ndarray, shape (m, n)
+
+    Returns
+    -------
+    A_b, B_b, C_b : ndarray
+        ``diag(d)^-1 A diag(d)``, ``diag(d)^-1 B``, ``C diag(d)`` (no negative zeros).
+    d : ndarray, shape (n,)
+        :func:`state_scale` of ``A``.
+    """
+    d = state_scale(A)
+    return A * d[None, :] / d[:, None] + 0.0, B / d[:, None] + 0.0, C * d[None, :] + 0.0, d
 
 
 def _companion(
@@ -610,7 +636,7 @@ def _cascade(
     if nb > 0 and nc > 0:
         g = np.sqrt(nc / nb)
         B, C = B * g, C / g
-    A, B, C = _balance(A, B, C)
+    A, B, C, _ = balanced(A, B, C)
     return A, B, C, D
 
 

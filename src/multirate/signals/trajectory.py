@@ -21,13 +21,12 @@ from dataclasses import dataclass, field
 from math import factorial
 
 import numpy as np
-import scipy.linalg
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, make_interp_spline
 
 from .._validation import as_vector, check_integer, check_scalar, fmt
-from ..models.plant import Plant, PlantLike, as_plant
+from ..models.plant import Plant, PlantLike, as_plant, balanced
 from .generator import LTIGenerator
 
 __all__ = [
@@ -304,9 +303,8 @@ def reference_model_trajectory(
     x0[n] = a
     # balance (an exact diagonal similarity): a companion form at servo time scales has
     # entries up to 1e17, which the Sylvester solves of stable inversion cannot take
-    _, (d, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    A, c, x0 = A * d[None, :] / d[:, None] + 0.0, c * d + 0.0, x0 / d
-    return GeneratorTrajectory(LTIGenerator(A, c, x0, "reference model"), start)
+    A, x0_col, c_row, _ = balanced(A, x0[:, None], c[None, :])
+    return GeneratorTrajectory(LTIGenerator(A, c_row[0], x0_col[:, 0], "reference model"), start)
 
 
 @dataclass(frozen=True, eq=False)
