@@ -372,7 +372,7 @@ CASES = [
         "ptc c1 outputs",
         lambda: _ptc().c1(control.ss([], [], [], np.ones((3, 1)), T)),
         ValueError,
-        r"feedback must have 1 input \(y\) and 1 or N = 4 outputs",
+        r"feedback must have 1 input \(the measured output\) and 1 or N = 4 outputs",
     ),
     (
         "ptc command freq",

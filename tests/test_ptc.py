@@ -247,7 +247,7 @@ def test_bad_input():
         ptc2.c1(control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], 0.5))
     with pytest.raises(
         ValueError,
-        match=r"feedback must have 1 input \(y\) and 1 or N = 2 outputs; got 1 inputs and 3 outputs",
+        match=r"feedback must have 1 input \(the measured output\) and 1 or N = 2 outputs; got 1 inputs and 3 outputs",
     ):
         ptc2.c1(np.ones((3, 1)))
     with pytest.raises(TypeError, match=r"feedback must be a discrete control.StateSpace"):

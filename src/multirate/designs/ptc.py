@@ -13,10 +13,11 @@ from numpy.typing import ArrayLike, NDArray
 from .._blas import deterministic
 from .._recursion import propagate
 from .._validation import as_vector, check_integer, check_scalar, readonly
+from ..models.closed_loop import frame_feedback
 from ..models.discretize import response_from_rest
 from ..models.lifting import LiftedPlant, lift
 from ..models.plant import PlantLike
-from ..models.systems import DiscreteLike, as_discrete, fir, static_gain
+from ..models.systems import DiscreteLike, fir, static_gain
 from ..models.timing import FrameTiming
 from ..signals.trajectory import Trajectory
 from .feedforward import Feedforward
@@ -123,7 +124,7 @@ class PerfectTrackingController:
         taps = [np.zeros((1, L.N))] * (d + 1) + [C @ G_s, C @ (Phi_s + G_s @ F) @ L.B]
         return M, fir(taps, dt)
 
-    def c1(self, feedback: DiscreteLike) -> control.StateSpace:
+    def c1(self, feedback: DiscreteLike | None) -> control.StateSpace:
         """Feedforward ``C1[z] = (M - C2 N) K`` (eq. 17) for a feedback ``C2[z]``.
 
         Parameters
@@ -133,7 +134,8 @@ class PerfectTrackingController:
             (eq. 12), as every design's ``.feedback`` is (e.g.
             ``design_pi_lead(...).feedback``). A SISO ``C2`` is a single-rate
             controller whose output is held over the whole frame (it drives all ``N``
-            inputs); an N-output ``C2`` is multirate.
+            inputs); an N-output ``C2`` is multirate. ``None`` is no feedback
+            (``C1 = M K``).
 
         Returns
         -------
@@ -141,14 +143,8 @@ class PerfectTrackingController:
             ``n M`` inputs (the stacked reference ``r``), ``N`` outputs, dt = T_f.
         """
         L = self.lifted
-        c2 = as_discrete(feedback, "feedback", dt=L.period)
-        if c2.ninputs != 1 or c2.noutputs not in (1, L.N):
-            raise ValueError(
-                f"feedback must have 1 input (y) and 1 or N = {L.N} outputs; got "
-                f"{c2.ninputs} inputs and {c2.noutputs} outputs"
-            )
-        if c2.noutputs == 1:
-            c2 = static_gain(np.ones((L.N, 1)), L.period) * c2
+        ctrl, spread = frame_feedback(feedback, L.period, L.N)  # the simulator's own check
+        c2 = static_gain(spread, L.period) * ctrl
         M, Nf = self.coprime_factors()
         return (M - c2 * Nf) * static_gain(self.K, L.period)
 
@@ -164,7 +160,7 @@ class PerfectTrackingController:
         -------
         control.StateSpace
         """
-        return self.c1(0.0 if feedback is None else feedback)
+        return self.c1(feedback)
 
     # ------------------------------------------------------------ feedforward
     def feedforward(
