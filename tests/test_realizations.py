@@ -71,9 +71,10 @@ def test_lifted_response_is_the_same_for_every_entry_up_to_order_20(modes):
         assert err < 1e-9, f"{name}, order {2 * modes}: relative error {err:.2e}"
 
 
-def test_the_companion_form_was_the_problem():
-    """The same tf realized as python-control's companion form is off by orders of magnitude
-    at order 12: the check above can fail."""
+def test_balanced_exponentials_rescue_the_companion_form():
+    """The same tf realized as a companion form at order 12: unbalanced exponentials were
+    off by more than 1e-3 here; the exact power-of-two balancing inside zoh_blocks brings it
+    to the other realizations' accuracy (the realization still loses digits of its own)."""
     f, zeta, kappa = _modes(6)
     entries = _entries(1e4, f, zeta, kappa, delay=0.0)
     A, B, C, D = mr.models.plant._companion(
@@ -84,7 +85,7 @@ def test_the_companion_form_was_the_problem():
     freq = np.geomspace(1.0, 0.5 / T, 50)
     ref = frequency_response_hz(mr.lift(entries["modal"], timing).to_control(), freq)
     got = frequency_response_hz(mr.lift(mr.Plant(A, B, C, D), timing).to_control(), freq)
-    assert np.max(np.abs(got - ref) / np.abs(ref)) > 1e-3
+    assert np.max(np.abs(got - ref) / np.abs(ref)) < 1e-8
 
 
 @pytest.mark.parametrize("entry", ["tf", "zpk", "ss"])

@@ -8,11 +8,11 @@ approximation is used anywhere.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from .._batched import balance_small, expm_small
 from .._blas import single_threaded_blas
-from .._validation import as_matrix, fmt
+from .._validation import as_array, fmt
 
 __all__ = ["held_input_gains", "response_from_rest", "zoh_blocks"]
 
@@ -24,16 +24,18 @@ def zoh_blocks(
 
     Parameters
     ----------
-    A : array_like, shape (n, n)
-    B : array_like, shape (n, m)
+    A : array_like, shape (..., n, n)
+        One plant, or a stack of plants (leading axes).
+    B : array_like, shape (..., n, m)
+        Its input matrix (the same leading axes as ``A``).
     times : array_like, shape (k,)
-        Interval lengths ``s >= 0`` in seconds.
+        Interval lengths ``s >= 0`` in seconds, shared by the plants.
 
     Returns
     -------
-    Phi : ndarray, shape (k, n, n)
+    Phi : ndarray, shape (..., k, n, n)
         ``e^{A s}``.
-    Gamma : ndarray, shape (k, n, m)
+    Gamma : ndarray, shape (..., k, n, m)
         ``int_0^s e^{A sigma} d sigma B``: the state reached from rest after a unit
         input held for ``s``.
 
@@ -43,8 +45,12 @@ def zoh_blocks(
 
     ``expm([[A, B], [0, 0]] s) = [[e^{A s}, int_0^s e^{A sigma} d sigma B], [0, I]]``.
 
-    All exponentials are computed in one batched ``scipy.linalg.expm`` call over
-    the distinct values of ``s``.
+    The block is first scaled by exact powers of two: the states balance ``A``
+    (:func:`multirate._batched.balance_small`) and each input column is brought to the
+    size of the balanced ``A``, which keeps the number of squarings small and is undone
+    exactly afterwards. The exponentials of all plants and all distinct ``s`` are
+    computed in one stacked pass (:func:`multirate._batched.expm_small`; above order
+    24, ``scipy.linalg.expm``). A plant gives the same numbers alone and in a stack.
 
     Examples
     --------
@@ -57,21 +63,60 @@ def zoh_blocks(
     array([[0.125],
            [0.5  ]])
     """
-    A = as_matrix("A", A)
-    B = as_matrix("B", B, rows=A.shape[0])
+    A_, B_ = _plant_stack(A, B)
     s = np.asarray(times, dtype=float).reshape(-1)
-    n, m = B.shape
+    lead = A_.shape[:-2]
+    n, m = B_.shape[-2:]
     uniq, inverse = np.unique(s, return_inverse=True)
-    block = np.zeros((uniq.size, n + m, n + m))
-    block[:, :n, :n] = A
-    block[:, :n, n:] = B
-    block *= uniq[:, None, None]
-    if uniq.size:
-        with single_threaded_blas(), np.errstate(over="ignore", invalid="ignore"):
-            E = scipy.linalg.expm(block)
-    else:
-        E = block
-    return E[inverse, :n, :n], E[inverse, :n, n:]
+    if uniq.size == 0:
+        return np.zeros((*lead, 0, n, n)), np.zeros((*lead, 0, n, m))
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        d = balance_small(A_) if n else np.ones((*lead, 0))  # x = d x_b
+        A_b = A_ * d[..., None, :] / d[..., :, None]
+        B_b = B_ / d[..., :, None]
+        size = np.max(np.sum(np.abs(A_b), axis=-2), axis=-1, initial=0.0)
+        col = np.sum(np.abs(B_b), axis=-2)  # (..., m)
+        ok = (col > 0) & np.isfinite(col) & (size > 0)[..., None]
+        e_col = np.round(np.log2(np.where(ok, col, 1.0)))
+        e_size = np.round(np.log2(np.where(size > 0, size, 1.0)))[..., None]
+        beta = np.ldexp(1.0, np.where(ok, e_col - e_size, 0).astype(int))
+        block = np.zeros((*lead, uniq.size, n + m, n + m))
+        block[..., :n, :n] = A_b[..., None, :, :]
+        block[..., :n, n:] = (B_b / beta[..., None, :])[..., None, :, :]
+        block *= uniq[:, None, None]
+        if n + m <= _SMALL_ORDER:
+            E = expm_small(block)
+        else:
+            E = _scipy_expm(block)
+        Phi = E[..., :n, :n] * (d[..., None, :, None] / d[..., None, None, :])
+        Gam = E[..., :n, n:] * (d[..., None, :, None] * beta[..., None, None, :])
+    return Phi[..., inverse, :, :], Gam[..., inverse, :, :]
+
+
+# Largest block order exponentiated by the stacked Taylor method; beyond it the
+# arithmetic dominates the per-slice overhead and scipy's Pade method is used.
+_SMALL_ORDER = 24
+
+
+def _scipy_expm(block: NDArray[np.float64]) -> NDArray[np.float64]:
+    import scipy.linalg
+
+    with single_threaded_blas():
+        return np.asarray(scipy.linalg.expm(block), dtype=np.float64)
+
+
+def _plant_stack(A: ArrayLike, B: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``A`` (..., n, n) and ``B`` (..., n, m) as float arrays with the same leading axes."""
+    A_ = as_array("A", A)
+    B_ = as_array("B", B)
+    if A_.ndim < 2 or A_.shape[-1] != A_.shape[-2]:
+        raise ValueError(f"A must be square (..., n, n); got shape {A_.shape}")
+    if B_.ndim < 2 or B_.shape[-2] != A_.shape[-1] or B_.shape[:-2] != A_.shape[:-2]:
+        raise ValueError(
+            f"B must have shape (..., n, m) with the leading axes and n of A {A_.shape}; got "
+            f"{B_.shape}"
+        )
+    return A_, B_
 
 
 def held_input_gains(
@@ -86,7 +131,8 @@ def held_input_gains(
     Parameters
     ----------
     A, B : array_like
-        Continuous plant matrices, shapes (n, n) and (n, m).
+        Continuous plant matrices, shapes (..., n, n) and (..., n, m): one plant or a
+        stack of plants sharing the intervals and windows.
     starts, ends : array_like, shape (p,)
         Interval ``[a_e, b_e)`` on which input ``e`` acts on the plant (s).
     window : array_like, shape (k, 2)
@@ -94,7 +140,7 @@ def held_input_gains(
 
     Returns
     -------
-    ndarray, shape (k, n, p * m)
+    ndarray, shape (..., k, n, p * m)
         ``G[w, :, e]`` such that ``x(t1) = e^{A (t1 - t0)} x(t0) + sum_e G[w, :, e] u_e``.
 
     Notes
@@ -109,17 +155,19 @@ def held_input_gains(
     win = np.asarray(window, dtype=float).reshape(-1, 2)
     if win.shape[0] and np.all(win[:, 0] == win[0, 0]):
         return response_from_rest(A, B, a, b, win[0, 0], win[:, 1])[1]
+    A_, B_ = _plant_stack(A, B)
+    lead = A_.shape[:-2]
     t0 = win[:, :1]
     t1 = win[:, 1:]
     a_c = np.clip(a[None, :], t0, t1)
     b_c = np.clip(b[None, :], t0, t1)
     free = (t1 - b_c).reshape(-1)
     held = (b_c - a_c).reshape(-1)
-    Phi, Gam = zoh_blocks(A, B, np.concatenate([free, held]))  # one batched expm
-    gains = np.einsum("kij,kjm->kim", Phi[: free.size], Gam[free.size :])  # (k*p, n, m)
+    Phi, Gam = zoh_blocks(A_, B_, np.concatenate([free, held]))  # one stacked pass
+    gains = Phi[..., : free.size, :, :] @ Gam[..., free.size :, :, :]  # (..., k*p, n, m)
     k, p = win.shape[0], a.size
-    n, m = gains.shape[1], gains.shape[2]
-    return gains.reshape(k, p, n, m).transpose(0, 2, 1, 3).reshape(k, n, p * m)
+    n, m = gains.shape[-2], gains.shape[-1]
+    return np.moveaxis(gains.reshape(*lead, k, p, n, m), -3, -2).reshape(*lead, k, n, p * m)
 
 
 def response_from_rest(
@@ -135,7 +183,8 @@ def response_from_rest(
     Parameters
     ----------
     A, B : array_like
-        Continuous plant matrices, shapes (n, n) and (n, m).
+        Continuous plant matrices, shapes (..., n, n) and (..., n, m): one plant or a
+        stack of plants sharing the intervals and times.
     starts, ends : array_like, shape (p,)
         Input ``e`` is held on ``[a_e, b_e)``, as in :func:`held_input_gains`.
     t0 : float
@@ -145,9 +194,9 @@ def response_from_rest(
 
     Returns
     -------
-    Phi : ndarray, shape (k, n, n)
+    Phi : ndarray, shape (..., k, n, n)
         ``e^{A (t - t0)}``.
-    G : ndarray, shape (k, n, p * m)
+    G : ndarray, shape (..., k, n, p * m)
         Equal to ``held_input_gains(A, B, starts, ends, [[t0, t] for t in times])``.
 
     Notes
@@ -172,35 +221,35 @@ def response_from_rest(
     array([[0.125, 0.5  ],
            [1.5  , 1.   ]])
     """
-    A = as_matrix("A", A)
-    B = as_matrix("B", B, rows=A.shape[0])
+    A_, B_ = _plant_stack(A, B)
+    lead = A_.shape[:-2]
     a = np.asarray(starts, dtype=float).reshape(-1)
     b = np.asarray(ends, dtype=float).reshape(-1)
     t1 = np.asarray(times, dtype=float).reshape(-1)
     t0 = float(t0)
     if np.any(t1 < t0):
         raise ValueError(f"times must be >= t0 = {t0:g}; got {fmt(t1[t1 < t0])}")
-    n, m = B.shape
+    n, m = B_.shape[-2:]
     p = a.size
     if t1.size == 0:
-        return np.zeros((0, n, n)), np.zeros((0, n, p * m))
+        return np.zeros((*lead, 0, n, n)), np.zeros((*lead, 0, n, p * m))
     top = float(np.max(t1))  # inputs matter up to the latest time only
     cuts = np.unique(np.clip(np.concatenate([[t0], a, b]), t0, top))
     gaps = np.diff(cuts)
     piece = np.searchsorted(cuts, t1, side="right") - 1  # last cut at or before t1
-    Phi, Gam = zoh_blocks(A, B, np.concatenate([gaps, t1 - cuts[piece]]))
+    Phi, Gam = zoh_blocks(A_, B_, np.concatenate([gaps, t1 - cuts[piece]]))
     on = (a[None, :] <= cuts[:, None]) & (b[None, :] > cuts[:, None])  # (cuts, p)
-    P_cut = np.empty((cuts.size, n, n))
-    P_cut[0] = np.eye(n)
-    G_cut = np.zeros((cuts.size, n, p * m))
+    P_cut = np.empty((*lead, cuts.size, n, n))
+    P_cut[..., 0, :, :] = np.eye(n)
+    G_cut = np.zeros((*lead, cuts.size, n, p * m))
     for k in range(gaps.size):
-        P_cut[k + 1] = Phi[k] @ P_cut[k]
-        G_cut[k + 1] = Phi[k] @ G_cut[k]
+        P_cut[..., k + 1, :, :] = Phi[..., k, :, :] @ P_cut[..., k, :, :]
+        G_cut[..., k + 1, :, :] = Phi[..., k, :, :] @ G_cut[..., k, :, :]
         for e in np.flatnonzero(on[k]):
-            G_cut[k + 1][:, e * m : (e + 1) * m] += Gam[k]
-    Phi_t, Gam_t = Phi[gaps.size :], Gam[gaps.size :]
-    out = Phi_t @ G_cut[piece]
+            G_cut[..., k + 1, :, e * m : (e + 1) * m] += Gam[..., k, :, :]
+    Phi_t, Gam_t = Phi[..., gaps.size :, :, :], Gam[..., gaps.size :, :, :]
+    out = Phi_t @ G_cut[..., piece, :, :]
     for j in range(p):
         sel = on[piece, j]
-        out[sel, :, j * m : (j + 1) * m] += Gam_t[sel]
-    return Phi_t @ P_cut[piece], out
+        out[..., sel, :, j * m : (j + 1) * m] += Gam_t[..., sel, :, :]
+    return Phi_t @ P_cut[..., piece, :, :], out
