@@ -172,7 +172,9 @@ def test_every_public_function_has_numpydoc_sections(name, fn):
             assert p.name in doc, f"{name} does not document its parameter {p.name}"
     ret = sig.return_annotation
     if ret not in (None, "None", inspect.Signature.empty):
-        assert "Returns\n-------" in doc, f"{name} has no Returns section"
+        assert "Returns\n-------" in doc or "Yields\n------" in doc, (
+            f"{name} has no Returns (or Yields) section"
+        )
 
 
 def test_every_documented_subpackage_is_an_attribute():

@@ -42,7 +42,7 @@ from .designs import (
     design_zpetc,
     desired_state,
 )
-from .models import FrameTiming, LiftedPlant, Plant, PlantLike, lift
+from .models import FrameTiming, LiftedBatch, LiftedPlant, Plant, PlantLike, lift, lift_batch
 from .signals import (
     LTIGenerator,
     Trajectory,
@@ -73,6 +73,7 @@ __all__ = [
     "FrameTiming",
     "IllConditionedDesignWarning",
     "LTIGenerator",
+    "LiftedBatch",
     "LiftedPlant",
     "MatchContinuous",
     "OpenLoopResponse",
@@ -101,6 +102,7 @@ __all__ = [
     "desired_state",
     "hdd",
     "lift",
+    "lift_batch",
     "metrics",
     "models",
     "open_loop_response",

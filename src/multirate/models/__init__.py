@@ -8,7 +8,7 @@ frame-rate systems.
 """
 
 from .discretize import held_input_gains, response_from_rest, zoh_blocks
-from .lifting import LiftedPlant, lift
+from .lifting import LiftedBatch, LiftedPlant, lift, lift_batch
 from .plant import Plant, PlantLike, as_plant
 from .systems import DiscreteLike, as_discrete, fir, frequency_response_hz, static_gain
 from .timing import FrameTiming
@@ -16,6 +16,7 @@ from .timing import FrameTiming
 __all__ = [
     "DiscreteLike",
     "FrameTiming",
+    "LiftedBatch",
     "LiftedPlant",
     "Plant",
     "PlantLike",
@@ -25,6 +26,7 @@ __all__ = [
     "frequency_response_hz",
     "held_input_gains",
     "lift",
+    "lift_batch",
     "response_from_rest",
     "static_gain",
     "zoh_blocks",

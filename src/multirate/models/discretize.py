@@ -177,6 +177,8 @@ def response_from_rest(
     ends: ArrayLike,
     t0: float,
     times: ArrayLike,
+    *,
+    C: ArrayLike | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``x(t) = Phi(t) x(t0) + G(t) u`` at many times ``t >= t0``, with few exponentials.
 
@@ -191,12 +193,15 @@ def response_from_rest(
         Start of the propagation.
     times : array_like, shape (k,)
         Instants ``t >= t0``.
+    C : array_like, shape (..., q, n), optional
+        Return only the outputs ``C x(t)``: ``C Phi`` and ``C G`` (a fine-grid output
+        needs ``q = 1`` row of each map, not ``n``).
 
     Returns
     -------
-    Phi : ndarray, shape (..., k, n, n)
+    Phi : ndarray, shape (..., k, n, n), or (..., k, q, n) with ``C``
         ``e^{A (t - t0)}``.
-    G : ndarray, shape (..., k, n, p * m)
+    G : ndarray, shape (..., k, n, p * m), or (..., k, q, p * m) with ``C``
         Equal to ``held_input_gains(A, B, starts, ends, [[t0, t] for t in times])``.
 
     Notes
@@ -204,12 +209,14 @@ def response_from_rest(
     The interval ends cut ``[t0, max t]`` into pieces on which every input is either
     on or off. The gains at the cuts ``c_k`` follow one from the other,
     ``G(c_{k+1}) = e^{A d_k} G(c_k) + Gamma(d_k) S_k`` (``d_k`` the piece's length,
-    ``S_k`` selecting the inputs that are on in it), and the gain at each ``t`` follows
-    from the last cut before it the same way. That needs one block exponential per
-    piece and per ``t``, where the per-window formula of :func:`held_input_gains`
-    needs two per time and input; both are exact to rounding
-    (``e^{A s} e^{A r} = e^{A (s + r)}``). :func:`held_input_gains` uses this whenever
-    its windows share their start.
+    ``S_k`` selecting the inputs that are on in it). Within a piece the times are
+    reached the same way, each from the one before it (the first from the cut): on a
+    uniform fine grid every step has the same length, so a whole grid needs one block
+    exponential per piece and a handful of step lengths (lengths equal to 16 units in
+    the last place share one), where one per time was needed before. Exact to rounding
+    (``e^{A s} e^{A r} = e^{A (s + r)}``); the rounding of a chain of ``k`` steps grows
+    at most like ``k`` products, measured at 1e-15 relative on the fine grids of the
+    library. :func:`held_input_gains` uses this whenever its windows share their start.
 
     Examples
     --------
@@ -223,6 +230,9 @@ def response_from_rest(
     """
     A_, B_ = _plant_stack(A, B)
     lead = A_.shape[:-2]
+    C_ = None if C is None else as_array("C", C)
+    if C_ is not None and (C_.ndim < 2 or C_.shape[-1] != A_.shape[-1]):
+        raise ValueError(f"C must have shape (..., q, n = {A_.shape[-1]}); got {C_.shape}")
     a = np.asarray(starts, dtype=float).reshape(-1)
     b = np.asarray(ends, dtype=float).reshape(-1)
     t1 = np.asarray(times, dtype=float).reshape(-1)
@@ -232,24 +242,79 @@ def response_from_rest(
     n, m = B_.shape[-2:]
     p = a.size
     if t1.size == 0:
-        return np.zeros((*lead, 0, n, n)), np.zeros((*lead, 0, n, p * m))
+        q = n if C_ is None else C_.shape[-2]
+        return np.zeros((*lead, 0, q, n)), np.zeros((*lead, 0, q, p * m))
     top = float(np.max(t1))  # inputs matter up to the latest time only
     cuts = np.unique(np.clip(np.concatenate([[t0], a, b]), t0, top))
     gaps = np.diff(cuts)
-    piece = np.searchsorted(cuts, t1, side="right") - 1  # last cut at or before t1
-    Phi, Gam = zoh_blocks(A_, B_, np.concatenate([gaps, t1 - cuts[piece]]))
     on = (a[None, :] <= cuts[:, None]) & (b[None, :] > cuts[:, None])  # (cuts, p)
+    # S[c]: (m, p m) adds a held unit input to the columns of the inputs on in piece c
+    S = np.zeros((cuts.size, m, p * m))
+    for e in range(p):
+        S[:, :, e * m : (e + 1) * m] = on[:, e, None, None] * np.eye(m)
+    # the times, piece by piece in increasing order: each is reached from the one before
+    # it in its piece (the first from the piece's cut) by a step on which the inputs do
+    # not switch
+    piece = np.searchsorted(cuts, t1, side="right") - 1  # last cut at or before t1
+    order = np.lexsort((t1, piece))
+    t_s, p_s = t1[order], piece[order]
+    first = np.ones(t1.size, dtype=bool)
+    first[1:] = p_s[1:] != p_s[:-1]
+    step = np.where(first, t_s - cuts[p_s], t_s - np.concatenate([[t0], t_s[:-1]]))
+    rank = np.arange(t1.size) - np.maximum.accumulate(np.where(first, np.arange(t1.size), 0))
+    reps, which = _merge_lengths(np.concatenate([gaps, step]))
+    Phi_u, Gam_u = zoh_blocks(A_, B_, reps)
+    Phi = Phi_u[..., which, :, :]
+    Gam = Gam_u[..., which, :, :]
     P_cut = np.empty((*lead, cuts.size, n, n))
     P_cut[..., 0, :, :] = np.eye(n)
     G_cut = np.zeros((*lead, cuts.size, n, p * m))
     for k in range(gaps.size):
         P_cut[..., k + 1, :, :] = Phi[..., k, :, :] @ P_cut[..., k, :, :]
         G_cut[..., k + 1, :, :] = Phi[..., k, :, :] @ G_cut[..., k, :, :]
-        for e in np.flatnonzero(on[k]):
-            G_cut[..., k + 1, :, e * m : (e + 1) * m] += Gam[..., k, :, :]
+        G_cut[..., k + 1, :, :] += Gam[..., k, :, :] @ S[k]
     Phi_t, Gam_t = Phi[..., gaps.size :, :, :], Gam[..., gaps.size :, :, :]
-    out = Phi_t @ G_cut[..., piece, :, :]
-    for j in range(p):
-        sel = on[piece, j]
-        out[..., sel, :, j * m : (j + 1) * m] += Gam_t[..., sel, :, :]
-    return Phi_t @ P_cut[..., piece, :, :], out
+    # roll the state of every piece forward one time at a time (rank = place in the
+    # piece), transition and gains side by side: W = [Phi | G]
+    pieces, slot = np.unique(p_s, return_inverse=True)
+    cur = np.concatenate([P_cut[..., pieces, :, :], G_cut[..., pieces, :, :]], axis=-1)
+    q = n if C_ is None else C_.shape[-2]
+    out = np.empty((*lead, t1.size, q, n + p * m))
+    for level in range(int(rank.max()) + 1):
+        idx = np.flatnonzero(rank == level)
+        sl = slot[idx]
+        new = Phi_t[..., idx, :, :] @ cur[..., sl, :, :]
+        new[..., n:] += Gam_t[..., idx, :, :] @ S[p_s[idx]]
+        cur[..., sl, :, :] = new
+        out[..., idx, :, :] = new if C_ is None else C_[..., None, :, :] @ new
+    back = np.empty_like(order)
+    back[order] = np.arange(order.size)
+    out = out[..., back, :, :]
+    return out[..., :n], out[..., n:]
+
+
+# Interval lengths that differ by at most this many units in the last place of the
+# length share one exponential: the time itself carries about that rounding (it is a
+# difference of rounded instants), so e^{A s} is not better defined than that.
+_MERGE_ULPS = 16
+
+
+def _merge_lengths(
+    lengths: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Distinct lengths up to :data:`_MERGE_ULPS` relative, and each length's representative."""
+    order = np.argsort(lengths, kind="stable")
+    v = lengths[order]
+    tol = _MERGE_ULPS * np.finfo(float).eps
+    new = np.ones(v.size, dtype=bool)
+    # a new representative wherever the gap to the current one exceeds the tolerance
+    rep = 0
+    for i in range(1, v.size):
+        if v[i] - v[rep] > tol * v[rep]:
+            rep = i
+        else:
+            new[i] = False
+    group = np.cumsum(new) - 1
+    which = np.empty(v.size, dtype=np.intp)
+    which[order] = group
+    return v[new], which

@@ -6,6 +6,7 @@ See :func:`lift` for what every matrix means, with and without an input delay.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -26,7 +27,14 @@ from .timing import FrameTiming, as_timing
 if TYPE_CHECKING:
     import control
 
-__all__ = ["LiftedPlant", "design_condition", "lift", "scaled_condition"]
+__all__ = [
+    "LiftedBatch",
+    "LiftedPlant",
+    "design_condition",
+    "lift",
+    "lift_batch",
+    "scaled_condition",
+]
 
 # A delayed input whose effect ends within this fraction of a frame after the frame
 # instant carries no state (guards against rounding when tau is a multiple of T_f/N).
@@ -175,13 +183,8 @@ class LiftedPlant:
         ndarray, shape (k, n, n_z + N)
             ``x(i T_f + s) = Psi[k] @ concatenate([z[i], u[i]])``, exact.
         """
-        s = as_vector("offsets", offsets, finite=False)
-        hi = self.period + self.delay
-        if np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > hi * (1 + 1e-12)):
-            raise ValueError(
-                f"offsets must be finite and in [0, T_f + tau] = [0, {hi:.6g}] s; got {fmt(s)}"
-            )
-        return _state_map(self.plant, self.timing, self.past_inputs, np.minimum(s, hi))
+        s = _checked_offsets(offsets, self.period + self.delay)
+        return _state_map(self.plant, self.timing, self.past_inputs, s)
 
     def output_map(self, offsets: ArrayLike) -> NDArray[np.float64]:
         """Maps ``[z[i]; u[i]]`` to the plant output at ``i T_f + s``.
@@ -339,36 +342,9 @@ def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
 
     # the frame-rate system with the delayed inputs still in flight
     past = _past_inputs(t, tau)
-    n_p = len(past)
-    n_z = n + n_p
-    psi = _state_map(p, t, past, np.array([T, tau]))
-    frame_A = np.zeros((n_z, n_z))
-    frame_B = np.zeros((n_z, N))
-    frame_A[:n, :n_z] = psi[0, :, :n_z]
-    frame_B[:n] = psi[0, :, n_z:]
-    index = {e: n + i for i, e in enumerate(past)}
-    for (lag, j), row in index.items():
-        if lag == 1:
-            frame_B[row, j - 1] = 1.0
-        else:
-            frame_A[row, index[(lag - 1, j)]] = 1.0
-    E = psi[1, :, :n_z]
+    frame_A, frame_B, frame_C, frame_D, E = _frame_system(p.A, p.B, p.C, p.D, t, tau, past)
 
-    starts, ends = _input_intervals(t, tau, past)
-    acting = (starts <= _EDGE * T) & (ends > _EDGE * T)
-    frame_C = np.zeros((1, n_z))
-    frame_C[:, :n] = p.C
-    frame_C[0, n:] = p.D[0, 0] * acting[:n_p]
-    frame_D = p.D[0, 0] * acting[n_p:].astype(float).reshape(1, N)
-
-    if not all(np.all(np.isfinite(m)) for m in (A, B, A_tilde, B_tilde, frame_A, frame_B, E)):
-        raise ValueError(
-            f"the matrix exponentials of this plant over the frame period T_f = {T:.6g} s "
-            "overflow: is the period in seconds (fastest growth rate "
-            f"{float(np.max(np.linalg.eigvals(p.A).real)):.6g} 1/s), and is the realization "
-            "well scaled (a companion form of a high-order plant is not; enter it as a "
-            "transfer function or zeros/poles/gain instead)?"
-        )
+    _check_finite(p.A, T, A, B, A_tilde, B_tilde, frame_A, frame_B, E)
     return LiftedPlant(
         plant=p,
         timing=t,
@@ -384,6 +360,189 @@ def lift(plant: PlantLike, timing: FrameTiming) -> LiftedPlant:
         frame_D=readonly(frame_D),
         E=readonly(E),
     )
+
+
+@dataclass(frozen=True, eq=False)
+class LiftedBatch:
+    """The exact frame-rate models of a batch of plants that share order, delay and timing.
+
+    Built by :func:`lift_batch`: what a simulation over perturbed plants needs (the
+    frame-rate system and the inter-sample state maps), discretized in one stacked
+    pass, without the delay-free design blocks (``A_tilde``, ``B_tilde``) of
+    :class:`LiftedPlant`. Every array has a leading plant axis of length ``P``.
+
+    Attributes
+    ----------
+    plants : tuple of Plant
+    timing : FrameTiming
+    past_inputs : tuple of (int, int)
+        As in :class:`LiftedPlant` (shared: the delay is the same for every plant).
+    frame_A : ndarray, shape (P, n_z, n_z)
+    frame_B : ndarray, shape (P, n_z, N)
+    frame_C : ndarray, shape (P, 1, n_z)
+    frame_D : ndarray, shape (P, 1, N)
+        Plant by plant, the same frame-rate system as :func:`lift` gives.
+    """
+
+    plants: tuple[Plant, ...]
+    timing: FrameTiming
+    past_inputs: tuple[tuple[int, int], ...]
+    frame_A: NDArray[np.float64]
+    frame_B: NDArray[np.float64]
+    frame_C: NDArray[np.float64]
+    frame_D: NDArray[np.float64]
+
+    @property
+    def P(self) -> int:
+        """Number of plants."""
+        return len(self.plants)
+
+    @property
+    def n(self) -> int:
+        """Plant order."""
+        return self.plants[0].order
+
+    @property
+    def N(self) -> int:
+        """Input multiplicity."""
+        return self.timing.N
+
+    @property
+    def n_z(self) -> int:
+        """Order of the frame-rate state ``z``."""
+        return int(self.frame_A.shape[-1])
+
+    @property
+    def period(self) -> float:
+        """Frame period ``T_f`` in seconds."""
+        return self.timing.period
+
+    @property
+    def delay(self) -> float:
+        """Input delay ``tau`` in seconds (shared)."""
+        return self.plants[0].delay
+
+    def state_map(self, offsets: ArrayLike, *, C: ArrayLike | None = None) -> NDArray[np.float64]:
+        """:meth:`LiftedPlant.state_map` of every plant, in one stacked pass.
+
+        Parameters
+        ----------
+        offsets : array_like, shape (k,)
+            Offsets ``s`` (s) from the frame instant, ``0 <= s <= T_f + tau``.
+        C : array_like, shape (P, q, n) or (q, n), optional
+            Return ``C x`` instead of ``x``: only these rows are propagated (an output
+            on a fine grid needs one row of each map, not ``n``).
+
+        Returns
+        -------
+        ndarray, shape (P, k, n, n_z + N), or (P, k, q, n_z + N) with ``C``
+        """
+        s = _checked_offsets(offsets, self.period + self.delay)
+        return _stacked_state_map(
+            self.stacked("A"), self.stacked("B"), self.timing, self.delay, self.past_inputs, s, C
+        )
+
+    def stacked(self, name: str) -> NDArray[np.float64]:
+        """One continuous-time matrix of every plant, stacked.
+
+        Parameters
+        ----------
+        name : {"A", "B", "C", "D"}
+
+        Returns
+        -------
+        ndarray, shape (P, ...)
+        """
+        if name not in ("A", "B", "C", "D"):
+            raise ValueError(f"name must be one of 'A', 'B', 'C', 'D'; got {name!r}")
+        return np.stack([getattr(p, name) for p in self.plants])
+
+    def __repr__(self) -> str:
+        return (
+            f"LiftedBatch(P={self.P}, n={self.n}, N={self.N}, period={self.period!r}, "
+            f"delay={self.delay!r}, n_z={self.n_z})"
+        )
+
+
+def lift_batch(plants: Sequence[PlantLike], timing: FrameTiming) -> LiftedBatch:
+    """The exact frame-rate models of many plants at once (a Monte Carlo population).
+
+    Parameters
+    ----------
+    plants : sequence of Plant or python-control systems
+        SISO plants with the same order and the same delay (they share the frame-rate
+        state layout).
+    timing : FrameTiming
+
+    Returns
+    -------
+    LiftedBatch
+        Plant by plant equal to :func:`lift` (to rounding; see Notes).
+
+    Raises
+    ------
+    ValueError
+        If the sequence is empty, a plant is not SISO, or orders or delays differ.
+
+    Notes
+    -----
+    All block exponentials of all plants are computed in one stacked pass
+    (:func:`multirate.models.discretize.zoh_blocks`), which gives each plant the same
+    numbers as discretizing it alone; only the frame-rate system is built.
+
+    Examples
+    --------
+    >>> from multirate import hdd, lift, lift_batch
+    >>> import numpy as np
+    >>> plants = hdd.perturbed_plants(3, np.random.default_rng(0))
+    >>> batch = lift_batch(plants, hdd.timing())
+    >>> batch.frame_A.shape
+    (3, 7, 7)
+    >>> bool(np.allclose(batch.frame_A[1], lift(plants[1], hdd.timing()).frame_A, rtol=1e-14))
+    True
+    """
+    ps = [as_plant(p, f"plants[{i}]").require_siso(f"plants[{i}]") for i, p in enumerate(plants)]
+    if not ps:
+        raise ValueError("plants must not be empty")
+    t = as_timing(timing)
+    first = ps[0]
+    for i, p in enumerate(ps):
+        if p.order != first.order or p.delay != first.delay:
+            raise ValueError(
+                "all plants of a batch must have the same order and delay (they share the "
+                f"frame-rate state layout); plants[0] has order {first.order}, delay "
+                f"{first.delay:g} s, plants[{i}] has order {p.order}, delay {p.delay:g} s"
+            )
+    past = _past_inputs(t, first.delay)
+    A = np.stack([p.A for p in ps])
+    fA, fB, fC, fD, _ = _frame_system(
+        A,
+        np.stack([p.B for p in ps]),
+        np.stack([p.C for p in ps]),
+        np.stack([p.D for p in ps]),
+        t,
+        first.delay,
+        past,
+    )
+    _check_finite(A[0], t.period, fA, fB)
+    return LiftedBatch(
+        plants=tuple(ps),
+        timing=t,
+        past_inputs=past,
+        frame_A=readonly(fA),
+        frame_B=readonly(fB),
+        frame_C=readonly(fC),
+        frame_D=readonly(fD),
+    )
+
+
+def _checked_offsets(offsets: ArrayLike, hi: float) -> NDArray[np.float64]:
+    s = as_vector("offsets", offsets, finite=False)
+    if np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > hi * (1 + 1e-12)):
+        raise ValueError(
+            f"offsets must be finite and in [0, T_f + tau] = [0, {hi:.6g}] s; got {fmt(s)}"
+        )
+    return np.minimum(s, hi)
 
 
 def _past_inputs(timing: FrameTiming, tau: float) -> tuple[tuple[int, int], ...]:
@@ -418,6 +577,56 @@ def _past_inputs(timing: FrameTiming, tau: float) -> tuple[tuple[int, int], ...]
     )
 
 
+def _check_finite(A_c: NDArray[np.float64], T: float, *matrices: NDArray[np.float64]) -> None:
+    """Refuse overflowed exponentials, naming both likely causes."""
+    if not all(np.all(np.isfinite(m)) for m in matrices):
+        growth = float(np.max(np.linalg.eigvals(A_c).real)) if A_c.ndim == 2 else float("nan")
+        raise ValueError(
+            f"the matrix exponentials of this plant over the frame period T_f = {T:.6g} s "
+            f"overflow: is the period in seconds (fastest growth rate {growth:.6g} 1/s), and "
+            "is the realization well scaled (a companion form of a high-order plant is not; "
+            "enter it as a transfer function or zeros/poles/gain instead)?"
+        )
+
+
+def _frame_system(
+    A: NDArray[np.float64],
+    B: NDArray[np.float64],
+    C: NDArray[np.float64],
+    D: NDArray[np.float64],
+    timing: FrameTiming,
+    tau: float,
+    past: tuple[tuple[int, int], ...],
+) -> tuple[NDArray[np.float64], ...]:
+    """``(frame_A, frame_B, frame_C, frame_D, E)`` of one plant or a stack (leading axes)."""
+    T, N = timing.period, timing.N
+    lead = A.shape[:-2]
+    n = A.shape[-1]
+    n_p = len(past)
+    n_z = n + n_p
+    starts, ends = _input_intervals(timing, tau, past)
+    Phi, G = response_from_rest(A, B, starts, ends, 0.0, np.array([T, tau]))
+    psi = np.concatenate([Phi, G], axis=-1)  # (..., 2, n, n_z + N)
+    frame_A = np.zeros((*lead, n_z, n_z))
+    frame_B = np.zeros((*lead, n_z, N))
+    frame_A[..., :n, :] = psi[..., 0, :, :n_z]
+    frame_B[..., :n, :] = psi[..., 0, :, n_z:]
+    index = {e: n + i for i, e in enumerate(past)}
+    for (lag, j), row in index.items():
+        if lag == 1:
+            frame_B[..., row, j - 1] = 1.0
+        else:
+            frame_A[..., row, index[(lag - 1, j)]] = 1.0
+    E = psi[..., 1, :, :n_z]
+    acting = (starts <= _EDGE * T) & (ends > _EDGE * T)
+    d = D[..., 0, 0][..., None]
+    frame_C = np.zeros((*lead, 1, n_z))
+    frame_C[..., :, :n] = C
+    frame_C[..., 0, n:] = d * acting[:n_p]
+    frame_D = (d * acting[n_p:]).reshape(*lead, 1, N)
+    return frame_A, frame_B, frame_C, frame_D, E
+
+
 def _input_intervals(
     timing: FrameTiming, tau: float, past: tuple[tuple[int, int], ...]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -437,10 +646,23 @@ def _state_map(
     offsets: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """``x(i T_f + s) = Psi(s) [x(i T_f); past inputs; u[i]]`` for each offset ``s``."""
-    starts, ends = _input_intervals(timing, plant.delay, past)
+    return _stacked_state_map(plant.A, plant.B, timing, plant.delay, past, offsets)
+
+
+def _stacked_state_map(
+    A: NDArray[np.float64],
+    B: NDArray[np.float64],
+    timing: FrameTiming,
+    tau: float,
+    past: tuple[tuple[int, int], ...],
+    offsets: NDArray[np.float64],
+    C: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """:func:`_state_map` of one plant or a stack of plants (leading axes of ``A``, ``B``)."""
+    starts, ends = _input_intervals(timing, tau, past)
     s = np.asarray(offsets, dtype=float).reshape(-1)
-    Phi, G = response_from_rest(plant.A, plant.B, starts, ends, 0.0, s)
-    return np.concatenate([Phi, G], axis=2)
+    Phi, G = response_from_rest(A, B, starts, ends, 0.0, s, C=C)
+    return np.concatenate([Phi, G], axis=-1)
 
 
 def checked_inverse(

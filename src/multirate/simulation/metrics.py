@@ -172,28 +172,21 @@ class ErrorStats:
     rms_fine: PerRun
 
 
-_CHUNK_VALUES = 1 << 21  # fine-grid values per chunk (16 MB of float64)
-
-
 def _fine_settling(
     result: SimulationResult, target: float, tolerance: float, start: float
 ) -> NDArray[np.float64]:
     """``settling_time`` of the fine grid, a block of runs at a time.
 
-    The remaining distance ``target - (y - d_y)`` is formed block by block from the fine
-    output, so the memory needed beyond the result is one block, not four fine grids.
+    The fine grid is evaluated block by block from the result's frame vectors and exact
+    maps (:meth:`SimulationResult.pe_fine_blocks`), so the memory needed is one block,
+    not the grid: the same numbers as from the whole ``pe_fine``.
     """
-    y = result.y_fine
-    dy = result.runout_fine
-    if y.ndim == 1:
-        rem = target - (y if dy is None else y - dy)
-        return settling_time(result.t_fine, rem, tolerance, start=start)
-    rows = max(1, _CHUNK_VALUES // max(y.shape[-1], 1))
-    out = np.empty(y.shape[0])
-    for i in range(0, y.shape[0], rows):
-        block = y[i : i + rows]
-        rem = target - (block if dy is None else block - dy)
-        out[i : i + rows] = settling_time(result.t_fine, rem, tolerance, start=start)
+    if result.runs is None:
+        pe = next(result.pe_fine_blocks())[1]
+        return settling_time(result.t_fine, target - pe, tolerance, start=start)
+    out = np.empty(result.runs)
+    for sel, pe in result.pe_fine_blocks():
+        out[sel] = settling_time(result.t_fine, target - pe, tolerance, start=start)
     return out
 
 
@@ -226,7 +219,13 @@ def tracking_error(
         return np.max(np.abs(es), axis=-1), np.sqrt(np.mean(es**2, axis=-1))
 
     ms, rs = stats(result.t, result.e)
-    mf, rf = stats(result.t_fine, result.e_fine)
+    ref = 0.0 if result.reference_fine is None else result.reference_fine
+    if result.runs is None:
+        mf, rf = stats(result.t_fine, ref - next(result.pe_fine_blocks())[1])
+    else:  # a block of runs at a time: the fine grid is never held whole
+        mf, rf = np.empty(result.runs), np.empty(result.runs)
+        for block, pe in result.pe_fine_blocks():
+            mf[block], rf[block] = stats(result.t_fine, ref - pe)
     return ErrorStats(ms, rs, mf, rf)
 
 

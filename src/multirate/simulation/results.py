@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["OpenLoopResponse", "SimulationResult"]
+from .._blas import single_threaded_blas
+from .._validation import check_memory
+
+__all__ = ["FineGrid", "OpenLoopResponse", "SimulationResult"]
+
+# Fine-grid values per block when the grid is evaluated a block of runs at a time
+# (8 MB of float64: the block stays in the last-level cache while it is written).
+BLOCK_VALUES = 1 << 20
 
 
 def frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -69,6 +77,101 @@ class OpenLoopResponse:
 
 
 @dataclass(frozen=True, eq=False)
+class FineGrid:
+    """The exact fine grid of a simulation, as frame vectors and maps (evaluated on demand).
+
+    ``y(t_i + s_k) = sum_j vectors[..., i, j] output_map[..., j, k]``: the fine-grid
+    output is one matrix product away, so it need not be stored. ``SimulationResult``
+    evaluates it on first access of ``y_fine``; the metrics evaluate it a block of runs
+    at a time (:meth:`output_blocks`) and never hold the whole grid.
+
+    Attributes
+    ----------
+    vectors : ndarray, shape (..., F, m)
+        Per run (leading axis) and frame, the frame vector ``[z; u (; d_u)]``.
+    output_map : ndarray, shape (m, K) or (R, m, K)
+        Shared by the runs, or one per run (a batch of plants).
+    points : int
+        Fine points per frame ``K``.
+    order : int
+        Plant order ``n`` (for ``x_fine``).
+    state_map : callable
+        Returns the state maps, shape ``(P, m, K n)``; called only for ``x_fine``.
+    """
+
+    vectors: NDArray[np.float64]
+    output_map: NDArray[np.float64]
+    points: int
+    order: int
+    state_map: Callable[[], NDArray[np.float64]] = field(repr=False)
+
+    @property
+    def runs(self) -> int | None:
+        """Number of runs, or None for one run without a batch axis."""
+        return None if self.vectors.ndim == 2 else int(self.vectors.shape[0])
+
+    def output(self, runs: slice | None = None) -> NDArray[np.float64]:
+        """The fine-grid output of some runs (or of the one run).
+
+        Parameters
+        ----------
+        runs : slice, optional
+            Which runs (all by default; ignored without a batch axis).
+
+        Returns
+        -------
+        ndarray, shape (R_sel, F K) or (F K,)
+            Computed now with single-threaded products, a block of runs at a time.
+        """
+        v, omap = self.vectors, self.output_map
+        if v.ndim == 2:
+            with single_threaded_blas():
+                return np.asarray(v @ omap, dtype=np.float64).reshape(-1)
+        sel = slice(None) if runs is None else runs
+        v = v[sel]
+        per_run = omap.ndim == 3
+        if per_run:
+            omap = omap[sel]
+        R, F, m = v.shape
+        K = self.points
+        out = np.empty((R, F, K))
+        rows = max(1, BLOCK_VALUES // max(F * K, 1))
+        with single_threaded_blas():
+            for i in range(0, R, rows):
+                j = min(R, i + rows)
+                if per_run:
+                    np.matmul(v[i:j], omap[i:j], out=out[i:j])
+                else:  # all frames of the block's runs in one product
+                    np.matmul(v[i:j].reshape(-1, m), omap, out=out[i:j].reshape(-1, K))
+        return out.reshape(R, F * K)
+
+    def output_blocks(
+        self, values: int = BLOCK_VALUES
+    ) -> Iterator[tuple[slice, NDArray[np.float64]]]:
+        """The fine-grid output a block of runs at a time, for statistics of large batches.
+
+        Parameters
+        ----------
+        values : int, optional
+            About how many fine-grid values per block.
+
+        Yields
+        ------
+        runs : slice
+            The runs of the block.
+        y_fine : ndarray, shape (block, F K)
+        """
+        if self.vectors.ndim == 2:
+            yield slice(None), self.output()
+            return
+        R, F = self.vectors.shape[:2]
+        rows = max(1, values // max(F * self.points, 1))
+        for i in range(0, R, rows):
+            sel = slice(i, min(R, i + rows))
+            yield sel, self.output(sel)
+
+
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """Signals of a closed-loop simulation; leading ``...`` is the run dimension if any.
 
@@ -92,19 +195,20 @@ class SimulationResult:
         True plant state at ``t_i``.
     t_fine : ndarray, shape (P,)
         Fine-grid instants (empty if ``fine=None``).
+    fine_grid : FineGrid or None
+        The fine grid as frame vectors and exact maps (None if ``fine=None``).
     y_fine : ndarray, shape (..., P)
-        Exact plant output on the fine grid.
+        Exact plant output on the fine grid, evaluated on first access (a statistics-only
+        Monte Carlo never builds it: the metrics evaluate it a block of runs at a time).
     pe_fine : ndarray, shape (..., P)
         Exact ``y - d_y`` on the fine grid (computed on first access).
     e_fine : ndarray, shape (..., P)
         Exact tracking error on the fine grid (computed on first access).
     x_fine : ndarray, shape (..., P, n)
         Exact plant state on the fine grid, computed on first access (it is the
-        largest array; Monte Carlo runs that need only outputs never build it).
+        largest array).
     runout_fine, reference_fine : ndarray, shape (P,), optional
         ``d_y`` and ``y*`` on the fine grid (None when absent).
-    fine_vectors, fine_map : ndarray, optional
-        Frame vectors and the exact state map that give ``x_fine`` on demand.
     """
 
     t: NDArray[np.float64]
@@ -116,11 +220,23 @@ class SimulationResult:
     t_u: NDArray[np.float64]
     x: NDArray[np.float64]
     t_fine: NDArray[np.float64]
-    y_fine: NDArray[np.float64]
+    fine_grid: FineGrid | None = field(repr=False, default=None)
     runout_fine: NDArray[np.float64] | None = field(repr=False, default=None)
     reference_fine: NDArray[np.float64] | None = field(repr=False, default=None)
-    fine_vectors: NDArray[np.float64] | None = field(repr=False, default=None)
-    fine_map: NDArray[np.float64] | None = field(repr=False, default=None)
+
+    @cached_property
+    def y_fine(self) -> NDArray[np.float64]:
+        """Exact plant output on the fine grid, shape (..., P)."""
+        batch = self.y.shape[:-1]
+        if self.fine_grid is None:
+            return frozen(np.zeros((*batch, 0)))
+        check_memory(
+            f"the fine-grid output of {batch[0] if batch else 1} runs x {self.t_fine.size} points",
+            8.0 * (batch[0] if batch else 1) * self.t_fine.size,
+            "use the metrics (they evaluate the fine grid a block of runs at a time), "
+            "or fewer runs or fine points per simulation",
+        )
+        return frozen(self.fine_grid.output())
 
     @cached_property
     def pe_fine(self) -> NDArray[np.float64]:
@@ -138,12 +254,44 @@ class SimulationResult:
     @cached_property
     def x_fine(self) -> NDArray[np.float64]:
         """Plant state on the fine grid, shape (..., P, n)."""
-        v, fmap = self.fine_vectors, self.fine_map
         n = self.x.shape[-1]
         batch = self.y.shape[:-1]
-        if v is None or fmap is None:
+        grid = self.fine_grid
+        if grid is None:
             return frozen(np.zeros((*batch, 0, n)))
-        return frozen((v @ fmap).reshape(*batch, self.t_fine.size, n))
+        fmap = grid.state_map()
+        if fmap.shape[0] == 1:
+            fmap = fmap[0]
+        return frozen((grid.vectors @ fmap).reshape(*batch, self.t_fine.size, n))
+
+    def pe_fine_blocks(
+        self, values: int = BLOCK_VALUES
+    ) -> Iterator[tuple[slice, NDArray[np.float64]]]:
+        """``y - d_y`` on the fine grid a block of runs at a time (the whole grid never held).
+
+        Parameters
+        ----------
+        values : int, optional
+            About how many fine-grid values per block.
+
+        Yields
+        ------
+        runs : slice
+            The runs of the block (``slice(None)`` for a single run).
+        pe_fine : ndarray, shape (block, P) or (P,)
+        """
+        if "y_fine" in self.__dict__ or self.fine_grid is None:  # already evaluated
+            pe = self.pe_fine
+            if pe.ndim == 1:
+                yield slice(None), pe
+                return
+            rows = max(1, values // max(pe.shape[-1], 1))
+            for i in range(0, pe.shape[0], rows):
+                yield slice(i, i + rows), pe[i : i + rows]
+            return
+        dy = self.runout_fine
+        for sel, y in self.fine_grid.output_blocks(values):
+            yield sel, (y if dy is None else y - dy)
 
     @property
     def diverged(self) -> bool | NDArray[np.bool_]:

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validation import as_array, as_vector, check_integer, check_memory, check_scalar, fmt
 from ..models.closed_loop import FrameLoop, frame_feedback
 from ..models.discretize import held_input_gains
-from ..models.lifting import LiftedPlant, lift
+from ..models.lifting import LiftedBatch, lift_batch
 from ..models.plant import Plant, PlantLike, as_plant
 from ..models.systems import DiscreteLike
 from ..models.timing import FrameTiming, as_timing
@@ -28,7 +28,7 @@ from ..signals.disturbance import augment
 from ..signals.generator import LTIGenerator
 from ..signals.trajectory import Trajectory
 from ._propagate import run_linear, run_stepwise, runs_first, runs_last
-from .results import SimulationResult, frozen
+from .results import FineGrid, SimulationResult, frozen
 
 __all__ = ["Actuator", "Disturbances", "UnstableLoopWarning", "simulate"]
 
@@ -52,12 +52,6 @@ class FeedforwardLike(Protocol):
     @property
     def y0(self) -> ArrayLike:
         """Nominal output, shape (frames,) or (R, frames)."""
-
-
-# From this many numbers per frame (runs x frame-vector length) on, the fine grid is one
-# product per frame for all runs, written in place; below it, the frame vectors are first
-# put runs-first and all frames of all runs are one product.
-_WIDE = 1024
 
 
 class UnstableLoopWarning(UserWarning):
@@ -283,21 +277,21 @@ def _initial(
     return out
 
 
-def _stacked(
-    lifted: list[LiftedPlant], fn: Callable[[LiftedPlant], NDArray[np.float64]]
-) -> NDArray[np.float64]:
-    """``fn`` of the one lifted plant, or stacked over the plants of a batch."""
-    return np.stack([fn(L) for L in lifted]) if len(lifted) > 1 else fn(lifted[0])
+def _stacked(batch: LiftedBatch, arr: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A stacked per-plant array, or the one plant's (shared by every run)."""
+    return arr if batch.P > 1 else arr[0]
 
 
-def _held_gains(L: LiftedPlant, window: ArrayLike) -> NDArray[np.float64]:
+def _held_gains(batch: LiftedBatch, window: ArrayLike) -> NDArray[np.float64]:
     """Effect of a held input disturbance (entering as ``-d_u``) over ``window`` rows."""
-    T, mu = L.period, L.timing.mu
-    return held_input_gains(L.plant.A, -L.plant.B, mu[:-1] * T, mu[1:] * T, window)
+    T, mu = batch.period, batch.timing.mu
+    return held_input_gains(
+        batch.stacked("A"), -batch.stacked("B"), mu[:-1] * T, mu[1:] * T, window
+    )
 
 
 def _check_size(
-    L: LiftedPlant,
+    L: LiftedBatch,
     q: int,
     n_frames: int,
     batch: tuple[int, ...],
@@ -315,7 +309,9 @@ def _check_size(
         )
     )
     frame_bytes = 8.0 * n_frames * R * ((n_z + q + 2 * N + 1) + 2 * (n_z + N))
-    fine_bytes = 8.0 * (R * n_frames * K + n_plants * K * n * (n_z + 2 * N) * 2)
+    # the fine grid itself is computed on first access (SimulationResult.y_fine) or
+    # block by block by the metrics; here only its maps
+    fine_bytes = 8.0 * n_plants * K * (n * (n_z + 2 * N) + 2 * (n_z + 2 * N))
     check_memory(
         f"simulate with {R} runs x {n_frames} frames ({n_z} frame states) and {K} fine-grid "
         "points per frame",
@@ -500,21 +496,19 @@ def simulate(
 
     # ------------------------------------------------ set-up: models and the loop
     ctrl, spread = frame_feedback(feedback, T, N)
-    first = lift(plants[0] if generator is None else augment(plants[0], generator), t_)
-    _check_size(first, ctrl.nstates, n_frames, batch, len(plants), fine, offsets)
-    lifted = [first] + [
-        lift(p if generator is None else augment(p, generator), t_) for p in plants[1:]
-    ]
-    n_z = first.n_z
+    models = [p if generator is None else augment(p, generator) for p in plants]
+    lifted = lift_batch(models, t_)
+    _check_size(lifted, ctrl.nstates, n_frames, batch, len(plants), fine, offsets)
+    n_z = lifted.n_z
     Gd = None
     if held is not None:
-        gains = _stacked(lifted, lambda L: _held_gains(L, [[0.0, T]])[0])
+        gains = _stacked(lifted, _held_gains(lifted, [[0.0, T]])[:, 0])
         Gd = np.zeros((*gains.shape[:-2], n_z, N))
         Gd[..., : gains.shape[-2], :] = gains
     loop = FrameLoop(
-        _stacked(lifted, lambda L: L.frame_A),
-        _stacked(lifted, lambda L: L.frame_B),
-        _stacked(lifted, lambda L: L.frame_C[0]),
+        _stacked(lifted, lifted.frame_A),
+        _stacked(lifted, lifted.frame_B),
+        _stacked(lifted, lifted.frame_C[:, 0]),
         ctrl,
         spread,
         Gd,
@@ -561,14 +555,13 @@ def simulate(
     y_ref = np.zeros(n_frames) if reference is None else _eval_signal(reference, t, "reference")
 
     # ------------------------------------------------ the fine grid
-    fine_vectors = fine_map = dy_fine = ref_fine = None
+    dy_fine = ref_fine = grid = None
     if fine is None and offsets is None:
         t_fine = np.zeros(0)
-        y_fine = np.zeros((*batch, 0))
     else:
-        s = _fine_grid(lifted[0], fine, offsets)
+        s = _fine_grid(t_, fine, offsets)
         with np.errstate(over="ignore", invalid="ignore"):
-            fine_vectors, fine_map, y_fine = _fine_outputs(lifted, s, n, V_last, dU, batch)
+            grid = _fine_maps(lifted, s, n, V_last, dU, batch)
         t_fine = (t[:, None] + s[None, :]).reshape(-1)
         if dist.output is not None:
             dy_fine = frozen(_eval_signal(dist.output, t_fine, "output disturbance"))
@@ -585,16 +578,14 @@ def simulate(
         t_u=frozen(t[:, None] + t_.mu[None, :-1] * T),
         x=frozen(zs[..., :n]),
         t_fine=frozen(t_fine),
-        y_fine=frozen(y_fine),
+        fine_grid=grid,
         runout_fine=dy_fine,
         reference_fine=ref_fine,
-        fine_vectors=fine_vectors,
-        fine_map=fine_map,
     )
 
 
 def _fine_grid(
-    lifted: LiftedPlant, fine: int | None, offsets: ArrayLike | None
+    timing: FrameTiming, fine: int | None, offsets: ArrayLike | None
 ) -> NDArray[np.float64]:
     """Offsets of the fine grid: K points per input interval, or explicit offsets."""
     if offsets is None:
@@ -603,9 +594,9 @@ def _fine_grid(
                 f"fine must be an integer number of points per input interval or None; got "
                 f"{type(fine).__name__} {fmt(fine)} (explicit instants go in offsets=)"
             )
-        return lifted.timing.fine_offsets(int(fine))
+        return timing.fine_offsets(int(fine))
     s = as_vector("offsets", offsets)
-    T = lifted.period
+    T = timing.period
     if s.size == 0 or np.any(s < 0) or np.any(s >= T):
         raise ValueError(
             f"offsets must lie in [0, T_f) = [0, {T:.6g}) s; got {fmt(s)} "
@@ -614,44 +605,48 @@ def _fine_grid(
     return s
 
 
-def _fine_outputs(
-    lifted: list[LiftedPlant],
+def _fine_maps(
+    lifted: LiftedBatch,
     s: NDArray[np.float64],
     n: int,
     V_last: NDArray[np.float64],
     dU: NDArray[np.float64] | None,
     batch: tuple[int, ...],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Fine-grid output, and what the lazy fine-grid state needs.
+) -> FineGrid:
+    """The fine grid as frame vectors and exact maps, evaluated when asked for.
 
-    ``x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]``: one matrix for all offsets, so the
-    fine grid of every frame and run is a matrix product. ``V_last`` holds the frame
-    vectors ``[z; u]`` with the runs last (frames, n_z + N, R). Returns the frame vectors
-    with the runs first, the state map (for ``x_fine``) and ``y_fine``.
+    ``x(t_i + s_k) = Psi_k [z_i; u_i (; d_u,i)]`` and ``y = c x``: the output map
+    ``c Psi`` is built here (in one stacked pass over the plants, propagating only the
+    output row), the state maps only if ``x_fine`` is asked for. ``V_last`` holds the
+    frame vectors ``[z; u]`` with the runs last (frames, n_z + N, R).
     """
-    stack = len(lifted) > 1
-    psi = _stacked(lifted, lambda L: L.state_map(s)[:, :n, :])  # (..., K, n, n_z + N)
+    T, mu = lifted.period, lifted.timing.mu
+    A, B = lifted.stacked("A"), lifted.stacked("B")
+    c = lifted.stacked("C")[..., :, :n]  # the true plant's output (not a generator's)
+    c_full = np.zeros((lifted.P, 1, lifted.n))
+    c_full[..., :n] = c
+    maps = [lifted.state_map(s, C=c_full)]  # (P, K, 1, n_z + N)
+    window = np.column_stack([np.zeros_like(s), s])
     if dU is not None:
-        window = np.column_stack([np.zeros_like(s), s])
-        gd = _stacked(lifted, lambda L: _held_gains(L, window)[:, :n, :])
-        psi = np.concatenate([psi, gd], axis=-1)
+        gd = held_input_gains(A, -B, mu[:-1] * T, mu[1:] * T, window)  # (P, K, n_aug, N)
+        maps.append(c_full[:, None] @ gd)
         n_frames, _, R = V_last.shape
         d_last = np.broadcast_to(runs_last(dU, 2), (n_frames, dU.shape[-1], R))
         V_last = np.concatenate([V_last, d_last], axis=1)
-    n_frames, m, R = V_last.shape
-    Kf = s.size
-    fine_map = np.moveaxis(psi, -1, -3).reshape(*psi.shape[:-3], m, Kf * n)
-    out_map = np.einsum("...kam,a->...mk", psi, lifted[0].plant.C[0, :n])  # (..., m, K)
-    y_fine = np.empty((R, n_frames, Kf))
-    if stack or R * m < _WIDE:
-        # runs first, then one product (one per run for a batch of plants)
-        vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, frames, m)
-        np.matmul(vectors, out_map, out=y_fine)
-    else:
-        # many runs: one product per frame, all runs at once, straight into place
-        for i in range(n_frames):
-            np.matmul(V_last[i].T, out_map, out=y_fine[:, i, :])
-        vectors = np.moveaxis(V_last, -1, 0)
+    out_map = np.concatenate(maps, axis=-1)[:, :, 0, :]  # (P, K, m)
+    out_map = np.ascontiguousarray(np.swapaxes(out_map, -1, -2))  # (P, m, K)
+    vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, frames, m)
+
+    def state_map() -> NDArray[np.float64]:
+        psi = lifted.state_map(s)[:, :, :n, :]  # (P, K, n, n_z + N)
+        if dU is not None:
+            gd = held_input_gains(A, -B, mu[:-1] * T, mu[1:] * T, window)[:, :, :n, :]
+            psi = np.concatenate([psi, gd], axis=-1)
+        m = psi.shape[-1]
+        return np.moveaxis(psi, -1, -3).reshape(lifted.P, m, s.size * n)
+
+    if lifted.P == 1:
+        out_map = out_map[0]
     if not batch:
-        vectors, y_fine = vectors[0], y_fine[0]
-    return vectors, fine_map, y_fine.reshape(*batch, n_frames * Kf)
+        vectors = vectors[0]
+    return FineGrid(frozen(vectors), frozen(out_map), s.size, n, state_map)
