@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["balance_small", "expm_small"]
+__all__ = ["SMALL_ORDER", "balance_small", "expm_small", "expm_times"]
 
 # Taylor polynomial of degree _DEGREE on matrices scaled to 1-norm <= 1: the remainder
 # is below e / 19! < 3e-17 relative to ||e^X|| >= e^-1, under the unit roundoff.
@@ -32,6 +32,9 @@ _BLOCKS = np.zeros((_DEGREE // _BLOCK + 1, _BLOCK))
 for _j in range(_DEGREE + 1):
     _BLOCKS[_j // _BLOCK, _j % _BLOCK] = _COEF[_j]
 _BALANCE_SWEEPS = 32
+#: Largest order exponentiated by the stacked Taylor method; beyond it the arithmetic
+#: dominates the per-slice overhead and ``scipy.linalg.expm`` is used.
+SMALL_ORDER = 24
 
 
 def balance_small(X: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -125,3 +128,32 @@ def expm_small(X: NDArray[np.float64]) -> NDArray[np.float64]:
         else:
             E[idx] = E[idx] @ E[idx]
     return E.reshape(X.shape)
+
+
+def expm_times(A: NDArray[np.float64], times: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``e^{A t}`` for many ``t`` in one stacked pass, after an exact balancing of ``A``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (k, k)
+    times : ndarray, shape (P,)
+
+    Returns
+    -------
+    ndarray, shape (P, k, k)
+    """
+    A = np.asarray(A, dtype=float)
+    t = np.asarray(times, dtype=float).reshape(-1)
+    k = A.shape[-1]
+    if k == 0 or t.size == 0:
+        return np.zeros((t.size, k, k))
+    d = balance_small(A)
+    Ab = A * d[None, :] / d[:, None]
+    X = Ab[None, :, :] * t[:, None, None]
+    if k > SMALL_ORDER:  # the arithmetic dominates: scipy's Pade method, slice by slice
+        import scipy.linalg
+
+        E = np.asarray(scipy.linalg.expm(X), dtype=np.float64)
+    else:
+        E = expm_small(X)
+    return E * (d[:, None] / d[None, :])

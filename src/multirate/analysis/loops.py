@@ -8,6 +8,7 @@ responses (seek time, error and PES statistics) are in :mod:`multirate.metrics`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,12 +52,22 @@ def _runout_loop(
     return loop.matrix(), -loop.measurement_gain(), H_w
 
 
-def _open_loop(L: LiftedPlant, loop: FrameLoop, f: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """``-P[z] spread C2[z]`` at the frequencies ``f`` (Hz), the standard negative-feedback sign."""
-    P = frequency_response_hz(L.to_control(), f)
-    C = frequency_response_hz(loop.feedback, f)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return -np.einsum("fij,jk,fkl->f", P, loop.spread, C)
+def _open_loop(
+    L: LiftedPlant, loop: FrameLoop
+) -> Callable[[NDArray[np.float64]], NDArray[np.complex128]]:
+    """``f -> -P[z] spread C2[z]`` at frequencies ``f`` (Hz), the negative-feedback sign.
+
+    The two systems are built once; each call is one stacked solve per system.
+    """
+    plant = L.to_control()
+
+    def response(f: NDArray[np.float64]) -> NDArray[np.complex128]:
+        P = frequency_response_hz(plant, f)
+        C = frequency_response_hz(loop.feedback, f)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.asarray(-np.einsum("fij,jk,fkl->f", P, loop.spread, C), dtype=complex)
+
+    return response
 
 
 @dataclass(frozen=True)
@@ -98,7 +109,7 @@ def loop_response(
     """
     L, loop = _loop(plant, timing, feedback)
     f = as_vector("freq_hz", freq_hz)
-    open_loop = _open_loop(L, loop, f)
+    open_loop = _open_loop(L, loop)(f)
     # S from the closed-loop realization: finite and exact at the internal-model
     # frequencies, where L itself is infinite
     A_cl, b, H_w = _runout_loop(loop)
@@ -194,8 +205,7 @@ def loop_margins(plant: PlantLike, timing: FrameTiming, feedback: DiscreteLike) 
 
     L, frame_loop = _loop(plant, timing, feedback)
 
-    def loop(f: NDArray[np.float64]) -> NDArray[np.complex128]:
-        return _open_loop(L, frame_loop, f)
+    loop = _open_loop(L, frame_loop)
 
     nyq = 0.5 / L.period
     grid = np.geomspace(nyq * 1e-5, nyq, 4000)

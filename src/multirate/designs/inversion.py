@@ -22,6 +22,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from .._batched import expm_times
 from .._validation import as_vector, fmt, readonly
 from ..models.plant import Plant, PlantLike, as_plant, balanced
 from ..signals.generator import LTIGenerator
@@ -130,13 +131,13 @@ class StableInverse:
             if stable:
                 # ... plus the decaying transient from rest: e^{Q s} (0 - pi), pi = Pi x_g(0)
                 if np.any(sel_after):
-                    E = scipy.linalg.expm(Q[None, :, :] * s[sel_after, None, None])
+                    E = expm_times(Q, s[sel_after])
                     part[sel_after] -= E @ pi
             else:
                 # before the start: pre-actuation e^{Q s} pi (s < 0, decays backwards)
                 before = ~sel_after
                 if np.any(before):
-                    E = scipy.linalg.expm(Q[None, :, :] * s[before, None, None])
+                    E = expm_times(Q, s[before])
                     part[before] = E @ pi
             eta += part @ W.T
         return np.hstack([xi, eta]) @ self._Ti.T

@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_matrix, fmt, readonly
@@ -88,6 +87,8 @@ def place(
         )
     if np.unique(np.round(poles, 12)).size == poles.size:
         # distinct poles: scipy's numerically robust algorithm
+        import scipy.signal  # imported on first use (0.3 s)
+
         return scipy.signal.place_poles(A, b.reshape(n, 1), poles).gain_matrix[0]
     coeffs = np.real_if_close(np.poly(poles))
     if np.iscomplexobj(coeffs):

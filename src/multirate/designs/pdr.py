@@ -7,7 +7,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from .._blas import deterministic
@@ -146,6 +145,8 @@ def min_norm_place(A: ArrayLike, B: ArrayLike, poles: ArrayLike) -> NDArray[np.f
 
     def cons(x: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.real(np.poly(A + B @ unpack(x)))[1:] - want[1:]
+
+    import scipy.optimize  # imported on first use
 
     res = scipy.optimize.minimize(
         lambda x: float(x @ x),

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .._blas import deterministic
 from .._validation import check_scalar
@@ -163,6 +162,8 @@ def design_pi_lead(
             f"of lead (more than {_MAX_LEAD_DEG:g} from one lead stage); the {p.delay * 1e6:g} us "
             f"delay alone costs {delay_cost:.1f} deg there. Lower the crossover or the margin"
         )
+    from scipy.optimize import brentq  # imported on first use
+
     if abs(need) < 1e-9:
         alpha = 1.0
     elif need > 0:

@@ -297,20 +297,18 @@ class PerfectTrackingController:
                 f"freq_hz must be in (0, 1 / (2 T_f)] = (0, {0.5 / T:.6g}] Hz; got {f}"
             )
         A_c, b_c, c_c = L.plant.A, L.plant.B[:, 0], L.plant.C[0]
-        out = np.empty(f.size, dtype=complex)
-        for i, fi in enumerate(f):
-            jw = 2j * np.pi * fi
-            # the state trajectory of y* = e^{jwt}: (jw I - A)^{-1} b / P(jw)
-            X = np.linalg.solve(jw * np.eye(n) - A_c, b_c.astype(complex))
-            X = X / (c_c @ X)
-            R = np.concatenate([X * np.exp(jw * (tau + nu * T)) for nu in L.timing.nu])
-            U = self.F @ X * np.exp(jw * tau) + self.K @ R
-            Z = np.linalg.solve(np.exp(jw * T) * np.eye(L.n_z) - L.frame_A, L.frame_B @ U)
-            if at == "samples":
-                out[i] = L.frame_C[0] @ Z + L.frame_D[0] @ U
-            else:
-                out[i] = (L.C[0] @ L.E @ Z) * np.exp(-jw * tau)
-        return out
+        jw = 2j * np.pi * f  # every frequency at once: stacked solves
+        # the state trajectory of y* = e^{jwt}: (jw I - A)^{-1} b / P(jw)
+        X = np.linalg.solve(jw[:, None, None] * np.eye(n) - A_c, b_c.astype(complex)[:, None])
+        X = X[:, :, 0] / (X[:, :, 0] @ c_c)[:, None]  # (F, n)
+        R = np.concatenate([X * np.exp(jw * (tau + nu * T))[:, None] for nu in L.timing.nu], axis=1)
+        U = (X @ self.F.T) * np.exp(jw * tau)[:, None] + R @ self.K.T  # (F, N)
+        Z = np.linalg.solve(
+            np.exp(jw * T)[:, None, None] * np.eye(L.n_z) - L.frame_A, (U @ L.frame_B.T)[:, :, None]
+        )[:, :, 0]
+        if at == "samples":
+            return np.asarray(Z @ L.frame_C[0] + U @ L.frame_D[0], dtype=np.complex128)
+        return np.asarray((Z @ (L.C[0] @ L.E)) * np.exp(-jw * tau), dtype=np.complex128)
 
     def __repr__(self) -> str:
         L = self.lifted

@@ -7,7 +7,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from .._recursion import propagate
@@ -95,6 +94,7 @@ class ZeroPhaseController:
             dt = T; its input is ``y_d`` advanced by ``preview`` samples.
         """
         import control
+        import scipy.signal
 
         num, den = self._filter_coefficients()
         ss = scipy.signal.tf2ss(*_z_to_positive(num, den))
@@ -181,6 +181,8 @@ class ZeroPhaseController:
         # the input that holds y_d[0] (zero for a plant with an integrator)
         y_rest = yd[0]
         u_rest = _dc_input(self, y_rest)
+        import scipy.signal  # imported on first use (0.3 s)
+
         u0 = scipy.signal.lfilter(num, den, v - y_rest) + u_rest
         t = (np.arange(K + pv, dtype=np.float64) - pv) * T
         y_des = np.concatenate([np.full(pv, y_rest), yd[:K]])

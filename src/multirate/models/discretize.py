@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._batched import balance_small, expm_small
+from .._batched import SMALL_ORDER, balance_small, expm_small
 from .._blas import single_threaded_blas
 from .._validation import as_array, fmt
 
@@ -84,18 +84,13 @@ def zoh_blocks(
         block[..., :n, :n] = A_b[..., None, :, :]
         block[..., :n, n:] = (B_b / beta[..., None, :])[..., None, :, :]
         block *= uniq[:, None, None]
-        if n + m <= _SMALL_ORDER:
+        if n + m <= SMALL_ORDER:
             E = expm_small(block)
         else:
             E = _scipy_expm(block)
         Phi = E[..., :n, :n] * (d[..., None, :, None] / d[..., None, None, :])
         Gam = E[..., :n, n:] * (d[..., None, :, None] * beta[..., None, None, :])
     return Phi[..., inverse, :, :], Gam[..., inverse, :, :]
-
-
-# Largest block order exponentiated by the stacked Taylor method; beyond it the
-# arithmetic dominates the per-slice overhead and scipy's Pade method is used.
-_SMALL_ORDER = 24
 
 
 def _scipy_expm(block: NDArray[np.float64]) -> NDArray[np.float64]:

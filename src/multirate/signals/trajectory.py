@@ -19,15 +19,18 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from math import factorial
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import BSpline, make_interp_spline
 
 from .._validation import as_vector, check_integer, check_scalar, fmt
 from ..models.plant import Plant, PlantLike, as_plant, balanced
 from .generator import LTIGenerator
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 __all__ = [
     "GeneratorTrajectory",
@@ -383,5 +386,7 @@ def sampled_trajectory(t: ArrayLike, y: ArrayLike, *, degree: int = 5) -> Sample
         raise ValueError(f"t must be strictly increasing; got {fmt(tt)}")
     m = (deg - 1) // 2
     bc = [(k, 0.0) for k in range(1, m + 1)]
+    from scipy.interpolate import make_interp_spline  # imported on first use (0.2 s)
+
     spline = make_interp_spline(tt, yy, k=deg, bc_type=(bc, bc))
     return SampledTrajectory(spline, float(tt[0]), float(tt[-1]), float(tt[0]), m)
