@@ -108,6 +108,7 @@ _BOUNDS = {
     "zeta": _Range(0.0, False, 1.0, False, "the damping ratio of an underdamped mode"),
     "kappa": _Range(-1.0, True, 1.0, True, "the mode's residue relative to the rigid body's"),
     "inputs": _Range(1, True, 64, True, "the input multiplicity N of the lifted frame"),
+    "workers": _Range(1, True, 256, True, "processes for the Monte Carlo"),
 }
 _EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
 _EXIT_BROKEN_PIPE = 128 + 13  # as if killed by SIGPIPE, what the shell reports for `cat`
@@ -141,7 +142,9 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
 def _config(args: argparse.Namespace) -> ReproduceConfig:
     given = (("resonance_hz", args.resonance_hz), ("zeta", args.zeta), ("kappa", args.kappa))
     resonance = {k: v for k, v in given if v is not None}
-    return ReproduceConfig(seeks=args.seeks, seed=args.seed, resonance=resonance)
+    return ReproduceConfig(
+        seeks=args.seeks, seed=args.seed, resonance=resonance, workers=args.workers
+    )
 
 
 def _say(message: str) -> None:
@@ -336,6 +339,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=None,
         help=f"its residue relative to the rigid body, {b['kappa']} (default {res['kappa']:g})",
+    )
+    rep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"processes for the Monte Carlo, {b['workers']} (default: one per core; the "
+        "results do not depend on it)",
     )
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from .._parallel import map_tasks
 from .._validation import check_integer, check_scalar
 from ..analysis.loops import (
     LoopMargins,
@@ -130,6 +131,10 @@ class ReproduceConfig:
     resonance : dict
         The actual plant's first mode (``resonance_hz``, ``zeta``, ``kappa``); default
         :data:`multirate.hdd.RESONANCE`. The sensitivity table varies it.
+    workers : int or None
+        Processes for the Monte Carlo (default: one per core; 1 runs it in this
+        process). The results do not depend on it: every (condition, method) is one
+        task with its own seeds.
     """
 
     seeks: int = hdd.PAPER_SEEKS
@@ -143,6 +148,7 @@ class ReproduceConfig:
     sensitivity_seeks: int = 200
     batch: int = 500
     resonance: dict[str, float] = field(default_factory=lambda: dict(hdd.RESONANCE))
+    workers: int | None = None
 
     def __post_init__(self) -> None:
         unknown = set(self.resonance) - set(hdd.RESONANCE)
@@ -158,6 +164,8 @@ class ReproduceConfig:
         check_integer("points_per_frame", self.points_per_frame, minimum=4)
         check_integer("sensitivity_seeks", self.sensitivity_seeks, minimum=1)
         check_integer("batch", self.batch, minimum=1)
+        if self.workers is not None:
+            check_integer("workers", self.workers, minimum=1)
 
 
 # ---------------------------------------------------------------------- result types
@@ -594,36 +602,68 @@ def _stats(sampled: NDArray[np.float64], fine: NDArray[np.float64]) -> SeekStats
     )
 
 
-def _monte_carlo(
-    designs: _Designs,
+@dataclass(frozen=True)
+class _SeekTask:
+    """One (condition, method) of a Monte Carlo: an independent, seeded unit of work."""
+
+    cfg: ReproduceConfig
+    condition: str
+    method: str
+    seeks: int
+    seed: int
+    resonance: dict[str, float]
+
+
+# the designs of a configuration, per process (a worker computes them once; python-control
+# systems do not pickle, so they are never sent)
+_DESIGNS: dict[str, _Designs] = {}
+
+
+def _designs_of(cfg: ReproduceConfig) -> _Designs:
+    key = repr({**cfg.__dict__, "workers": None})
+    if key not in _DESIGNS:
+        _DESIGNS.clear()
+        _DESIGNS[key] = _designs(cfg)
+    return _DESIGNS[key]
+
+
+def _run_seek_task(task: _SeekTask) -> SeekStats:
+    cfg, name = task.cfg, task.condition
+    designs = _designs_of(cfg)
+    cond = hdd.CONDITIONS[name]
+    # the same drives and noise realizations for every method (paired comparison)
+    rng_plants = np.random.default_rng([task.seed, ord(name)])
+    rng_noise = np.random.default_rng([task.seed, ord(name), 7])
+    sampled, fine = [], []
+    done = 0
+    while done < task.seeks:
+        count = min(cfg.batch, task.seeks - done)
+        plants = hdd.perturbed_plants(count, rng_plants, variation=cfg.variation, **task.resonance)
+        s, f = _seek_batch(task.method, plants, cond, designs, cfg, rng_noise, cfg.noise)
+        sampled.append(s)
+        fine.append(f)
+        done += count
+    return _stats(np.concatenate(sampled), np.concatenate(fine))
+
+
+def _seek_tasks(
     cfg: ReproduceConfig,
     seeks: int,
     seed: int,
     resonance: Mapping[str, float],
-    progress: Progress | None,
     methods: tuple[str, ...] = METHODS,
-) -> dict[str, dict[str, SeekStats]]:
+) -> list[_SeekTask]:
+    return [
+        _SeekTask(cfg, name, method, seeks, seed, dict(resonance))
+        for name in hdd.CONDITIONS
+        for method in methods
+    ]
+
+
+def _tabulate(tasks: list[_SeekTask], results: list[SeekStats]) -> dict[str, dict[str, SeekStats]]:
     table: dict[str, dict[str, SeekStats]] = {}
-    for name, cond in hdd.CONDITIONS.items():
-        table[name] = {}
-        for method in methods:
-            # the same drives and noise realizations for every method (paired comparison)
-            rng_plants = np.random.default_rng([seed, ord(name)])
-            rng_noise = np.random.default_rng([seed, ord(name), 7])
-            sampled, fine = [], []
-            done = 0
-            while done < seeks:
-                count = min(cfg.batch, seeks - done)
-                plants = hdd.perturbed_plants(
-                    count, rng_plants, variation=cfg.variation, **resonance
-                )
-                s, f = _seek_batch(method, plants, cond, designs, cfg, rng_noise, cfg.noise)
-                sampled.append(s)
-                fine.append(f)
-                done += count
-                if progress is not None:
-                    progress(count)
-            table[name][method] = _stats(np.concatenate(sampled), np.concatenate(fine))
+    for task, stats in zip(tasks, results, strict=True):
+        table.setdefault(task.condition, {})[task.method] = stats
     return table
 
 
@@ -764,18 +804,21 @@ def _following(cfg: ReproduceConfig, progress: Progress | None) -> tuple[Followi
 
 
 # ---------------------------------------------------------------------- sensitivity
-def _sensitivity(
-    designs: _Designs, cfg: ReproduceConfig, progress: Progress | None
-) -> tuple[SensitivityRow, ...]:
-    rows = []
+def _sensitivity_tasks(cfg: ReproduceConfig) -> list[list[_SeekTask]]:
     seeks = min(cfg.sensitivity_seeks, cfg.seeks)
-    for change in SENSITIVITY_SETTINGS:
-        resonance = {**cfg.resonance, **change}
-        table = _monte_carlo(designs, cfg, seeks, cfg.seed + 1, resonance, None, ("PTC", "ZPETC"))
-        rows.append(SensitivityRow(dict(change), resonance, seeks, table))
-        if progress is not None:
-            progress(1)
-    return tuple(rows)
+    return [
+        _seek_tasks(cfg, seeks, cfg.seed + 1, {**cfg.resonance, **change}, ("PTC", "ZPETC"))
+        for change in SENSITIVITY_SETTINGS
+    ]
+
+
+def _sensitivity_rows(
+    groups: list[list[_SeekTask]], results: list[list[SeekStats]]
+) -> tuple[SensitivityRow, ...]:
+    return tuple(
+        SensitivityRow(dict(change), tasks[0].resonance, tasks[0].seeks, _tabulate(tasks, res))
+        for change, tasks, res in zip(SENSITIVITY_SETTINGS, groups, results, strict=True)
+    )
 
 
 # ---------------------------------------------------------------------- findings
@@ -852,7 +895,8 @@ def seek_table(cfg: ReproduceConfig | None = None) -> dict[str, dict[str, SeekSt
         ``table[condition][method]``, the same numbers as ``reproduce(cfg).table3``.
     """
     cfg = cfg if cfg is not None else ReproduceConfig()
-    return _monte_carlo(_designs(cfg), cfg, cfg.seeks, cfg.seed, cfg.resonance, None)
+    tasks = _seek_tasks(cfg, cfg.seeks, cfg.seed, cfg.resonance)
+    return _tabulate(tasks, map_tasks(_run_seek_task, tasks, workers=cfg.workers))
 
 
 def progress_total(cfg: ReproduceConfig) -> int:
@@ -888,11 +932,24 @@ def reproduce(
     Reproduction
     """
     cfg = cfg if cfg is not None else ReproduceConfig()
-    designs = _designs(cfg)
-    table3 = _monte_carlo(designs, cfg, cfg.seeks, cfg.seed, cfg.resonance, progress)
+    designs = _designs_of(cfg)  # before the workers start: they inherit it where they can
+    # every Monte Carlo task (Table 3 and the sensitivity rows) in one parallel map;
+    # progress: one step per Table 3 seek, one per finished sensitivity row
+    table_tasks = _seek_tasks(cfg, cfg.seeks, cfg.seed, cfg.resonance)
+    groups = _sensitivity_tasks(cfg)
+    tasks = table_tasks + [t for g in groups for t in g]
+    weights = [t.seeks for t in table_tasks] + [
+        int(i == len(g) - 1) for g in groups for i in range(len(g))
+    ]
+    results = map_tasks(
+        _run_seek_task, tasks, workers=cfg.workers, progress=progress, weights=weights
+    )
+    table3 = _tabulate(table_tasks, results[: len(table_tasks)])
+    rest = results[len(table_tasks) :]
+    per_row = [rest[i * len(g) : (i + 1) * len(g)] for i, g in enumerate(groups)]
+    sensitivity = _sensitivity_rows(groups, per_row)
     example = _example_seeks(designs, cfg)
     following = _following(cfg, progress)
-    sensitivity = _sensitivity(designs, cfg, progress)
     return Reproduction(
         config=cfg,
         pi_lead=designs.pi_lead,

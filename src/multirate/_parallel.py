@@ -1,0 +1,114 @@
+"""Independent tasks on this machine's cores (infrastructure for the studies).
+
+A Monte Carlo is a list of independent, individually seeded tasks: its result does not
+depend on where or in which order they run. :func:`map_tasks` runs them in worker
+processes (one per core by default) and returns the results in task order, equal to a
+serial run.
+
+The workers run single-threaded BLAS: with two processes on two cores, BLAS threads
+would only compete (measured: the Monte Carlo of ``multirate reproduce`` takes the same
+wall time with 1 or 2 BLAS threads, and 1.75x less in two single-threaded processes).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from collections.abc import Callable, Iterable, Sequence
+from typing import TypeVar
+
+from ._validation import check_integer
+
+__all__ = ["available_cores", "map_tasks"]
+
+_T = TypeVar("_T")
+_R = TypeVar("_R")
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the OS reports it).
+
+    Returns
+    -------
+    int
+    """
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _worker_init() -> None:
+    # the parent handles Ctrl-C and termination (and cleans up its output); a worker
+    # ignores SIGINT and is terminated by the parent
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_DFL)
+    from threadpoolctl import threadpool_limits
+
+    global _LIMITS
+    _LIMITS = threadpool_limits(limits=1)
+
+
+_LIMITS: object = None
+
+
+def map_tasks(
+    fn: Callable[[_T], _R],
+    tasks: Sequence[_T],
+    *,
+    workers: int | None = None,
+    progress: Callable[[int], object] | None = None,
+    weights: Iterable[int] | None = None,
+) -> list[_R]:
+    """``[fn(task) for task in tasks]``, on several processes.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is sent to the workers by reference).
+    tasks : sequence
+        Picklable arguments, one per call.
+    workers : int, optional
+        Number of processes (default: :func:`available_cores`); ``1`` runs the tasks
+        here, one after the other.
+    progress : callable, optional
+        Called with each finished task's weight, in task order.
+    weights : iterable of int, optional
+        Progress weight of each task (default 1).
+
+    Returns
+    -------
+    list
+        The results in task order: the same as a serial run, since each task carries
+        its own seeds.
+    """
+    n = available_cores() if workers is None else check_integer("workers", workers, minimum=1)
+    w = [1] * len(tasks) if weights is None else list(weights)
+    if len(w) != len(tasks):
+        raise ValueError(f"weights has {len(w)} entries for {len(tasks)} tasks")
+    n = min(n, len(tasks))
+    results: list[_R] = []
+    if n <= 1:
+        for task, wt in zip(tasks, w, strict=True):
+            results.append(fn(task))
+            if progress is not None:
+                progress(wt)
+        return results
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    pool = ctx.Pool(n, initializer=_worker_init)
+    try:
+        for result, wt in zip(pool.imap(fn, tasks), w, strict=True):
+            results.append(result)
+            if progress is not None:
+                progress(wt)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+    return results
