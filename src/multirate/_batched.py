@@ -32,6 +32,8 @@ _BLOCKS = np.zeros((_DEGREE // _BLOCK + 1, _BLOCK))
 for _j in range(_DEGREE + 1):
     _BLOCKS[_j // _BLOCK, _j % _BLOCK] = _COEF[_j]
 _BALANCE_SWEEPS = 32
+# Slices exponentiated together: the Taylor evaluation needs about 8 stacks of this size.
+_CHUNK = 4096
 #: Largest order exponentiated by the stacked Taylor method; beyond it the arithmetic
 #: dominates the per-slice overhead and ``scipy.linalg.expm`` is used.
 SMALL_ORDER = 24
@@ -103,6 +105,11 @@ def expm_small(X: NDArray[np.float64]) -> NDArray[np.float64]:
     if X.size == 0:
         return np.zeros(X.shape)
     flat = X.reshape(-1, k, k)
+    if flat.shape[0] > _CHUNK:  # bounded working memory (about 8 stacks of a chunk)
+        out = np.empty_like(flat)
+        for i in range(0, flat.shape[0], _CHUNK):
+            out[i : i + _CHUNK] = expm_small(flat[i : i + _CHUNK])
+        return out.reshape(X.shape)
     norm = np.max(np.sum(np.abs(flat), axis=-2), axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.ceil(np.log2(np.where(norm > 1.0, norm, 1.0)))

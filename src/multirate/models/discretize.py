@@ -7,6 +7,8 @@ approximation is used anywhere.
 
 from __future__ import annotations
 
+from typing import Literal, overload
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -165,6 +167,34 @@ def held_input_gains(
     return np.moveaxis(gains.reshape(*lead, k, p, n, m), -3, -2).reshape(*lead, k, n, p * m)
 
 
+@overload
+def response_from_rest(
+    A: ArrayLike,
+    B: ArrayLike,
+    starts: ArrayLike,
+    ends: ArrayLike,
+    t0: float,
+    times: ArrayLike,
+    *,
+    C: ArrayLike | None = ...,
+    joined: Literal[False] = ...,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+
+@overload
+def response_from_rest(
+    A: ArrayLike,
+    B: ArrayLike,
+    starts: ArrayLike,
+    ends: ArrayLike,
+    t0: float,
+    times: ArrayLike,
+    *,
+    C: ArrayLike | None = ...,
+    joined: Literal[True],
+) -> NDArray[np.float64]: ...
+
+
 def response_from_rest(
     A: ArrayLike,
     B: ArrayLike,
@@ -174,7 +204,8 @@ def response_from_rest(
     times: ArrayLike,
     *,
     C: ArrayLike | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    joined: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | NDArray[np.float64]:
     """``x(t) = Phi(t) x(t0) + G(t) u`` at many times ``t >= t0``, with few exponentials.
 
     Parameters
@@ -191,6 +222,9 @@ def response_from_rest(
     C : array_like, shape (..., q, n), optional
         Return only the outputs ``C x(t)``: ``C Phi`` and ``C G`` (a fine-grid output
         needs ``q = 1`` row of each map, not ``n``).
+    joined : bool, optional
+        Return one array ``[Phi | G]`` of shape (..., k, n or q, n + p m) instead of the
+        two (they are views of it otherwise).
 
     Returns
     -------
@@ -238,7 +272,8 @@ def response_from_rest(
     p = a.size
     if t1.size == 0:
         q = n if C_ is None else C_.shape[-2]
-        return np.zeros((*lead, 0, q, n)), np.zeros((*lead, 0, q, p * m))
+        empty = np.zeros((*lead, 0, q, n + p * m))
+        return empty if joined else (empty[..., :n], empty[..., n:])
     top = float(np.max(t1))  # inputs matter up to the latest time only
     cuts = np.unique(np.clip(np.concatenate([[t0], a, b]), t0, top))
     gaps = np.diff(cuts)
@@ -258,17 +293,16 @@ def response_from_rest(
     step = np.where(first, t_s - cuts[p_s], t_s - np.concatenate([[t0], t_s[:-1]]))
     rank = np.arange(t1.size) - np.maximum.accumulate(np.where(first, np.arange(t1.size), 0))
     reps, which = _merge_lengths(np.concatenate([gaps, step]))
-    Phi_u, Gam_u = zoh_blocks(A_, B_, reps)
-    Phi = Phi_u[..., which, :, :]
-    Gam = Gam_u[..., which, :, :]
+    Phi_u, Gam_u = zoh_blocks(A_, B_, reps)  # (..., distinct lengths, n, .)
     P_cut = np.empty((*lead, cuts.size, n, n))
     P_cut[..., 0, :, :] = np.eye(n)
     G_cut = np.zeros((*lead, cuts.size, n, p * m))
     for k in range(gaps.size):
-        P_cut[..., k + 1, :, :] = Phi[..., k, :, :] @ P_cut[..., k, :, :]
-        G_cut[..., k + 1, :, :] = Phi[..., k, :, :] @ G_cut[..., k, :, :]
-        G_cut[..., k + 1, :, :] += Gam[..., k, :, :] @ S[k]
-    Phi_t, Gam_t = Phi[..., gaps.size :, :, :], Gam[..., gaps.size :, :, :]
+        Phi_k, Gam_k = Phi_u[..., which[k], :, :], Gam_u[..., which[k], :, :]
+        P_cut[..., k + 1, :, :] = Phi_k @ P_cut[..., k, :, :]
+        G_cut[..., k + 1, :, :] = Phi_k @ G_cut[..., k, :, :]
+        G_cut[..., k + 1, :, :] += Gam_k @ S[k]
+    which_t = which[gaps.size :]  # the step length of each time
     # roll the state of every piece forward one time at a time (rank = place in the
     # piece), transition and gains side by side: W = [Phi | G]
     pieces, slot = np.unique(p_s, return_inverse=True)
@@ -278,14 +312,13 @@ def response_from_rest(
     for level in range(int(rank.max()) + 1):
         idx = np.flatnonzero(rank == level)
         sl = slot[idx]
-        new = Phi_t[..., idx, :, :] @ cur[..., sl, :, :]
-        new[..., n:] += Gam_t[..., idx, :, :] @ S[p_s[idx]]
+        w = which_t[idx]
+        new = Phi_u[..., w, :, :] @ cur[..., sl, :, :]
+        new[..., n:] += Gam_u[..., w, :, :] @ S[p_s[idx]]
         cur[..., sl, :, :] = new
-        out[..., idx, :, :] = new if C_ is None else C_[..., None, :, :] @ new
-    back = np.empty_like(order)
-    back[order] = np.arange(order.size)
-    out = out[..., back, :, :]
-    return out[..., :n], out[..., n:]
+        at = order[idx]  # written where the time was given: no reordering copy
+        out[..., at, :, :] = new if C_ is None else C_[..., None, :, :] @ new
+    return out if joined else (out[..., :n], out[..., n:])
 
 
 # Interval lengths that differ by at most this many units in the last place of the

@@ -661,8 +661,7 @@ def _stacked_state_map(
     """:func:`_state_map` of one plant or a stack of plants (leading axes of ``A``, ``B``)."""
     starts, ends = _input_intervals(timing, tau, past)
     s = np.asarray(offsets, dtype=float).reshape(-1)
-    Phi, G = response_from_rest(A, B, starts, ends, 0.0, s, C=C)
-    return np.concatenate([Phi, G], axis=-1)
+    return np.asarray(response_from_rest(A, B, starts, ends, 0.0, s, C=C, joined=True))
 
 
 def checked_inverse(

@@ -15,8 +15,8 @@ from .._validation import check_memory
 __all__ = ["FineGrid", "OpenLoopResponse", "SimulationResult"]
 
 # Fine-grid values per block when the grid is evaluated a block of runs at a time
-# (8 MB of float64: the block stays in the last-level cache while it is written).
-BLOCK_VALUES = 1 << 20
+# (2 MB of float64: the block stays in the cache while it is written and reduced).
+BLOCK_VALUES = 1 << 18
 
 
 def frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -80,7 +80,7 @@ class OpenLoopResponse:
 class FineGrid:
     """The exact fine grid of a simulation, as frame vectors and maps (evaluated on demand).
 
-    ``y(t_i + s_k) = sum_j vectors[..., i, j] output_map[..., j, k]``: the fine-grid
+    ``y(t_i + s_k) = sum_j output_map[..., k, j] vectors[..., i, j]``: the fine-grid
     output is one matrix product away, so it need not be stored. ``SimulationResult``
     evaluates it on first access of ``y_fine``; the metrics evaluate it a block of runs
     at a time (:meth:`output_blocks`) and never hold the whole grid.
@@ -89,8 +89,9 @@ class FineGrid:
     ----------
     vectors : ndarray, shape (..., F, m)
         Per run (leading axis) and frame, the frame vector ``[z; u (; d_u)]``.
-    output_map : ndarray, shape (m, K) or (R, m, K)
-        Shared by the runs, or one per run (a batch of plants).
+    output_map : ndarray, shape (K, m) or (R, K, m)
+        Shared by the runs, or one per run (a batch of plants): row ``k`` gives the
+        output at the ``k``-th fine offset from the frame vector.
     points : int
         Fine points per frame ``K``.
     order : int
@@ -126,7 +127,7 @@ class FineGrid:
         v, omap = self.vectors, self.output_map
         if v.ndim == 2:
             with single_threaded_blas():
-                return np.asarray(v @ omap, dtype=np.float64).reshape(-1)
+                return np.asarray(v @ omap.T, dtype=np.float64).reshape(-1)
         sel = slice(None) if runs is None else runs
         v = v[sel]
         per_run = omap.ndim == 3
@@ -140,9 +141,9 @@ class FineGrid:
             for i in range(0, R, rows):
                 j = min(R, i + rows)
                 if per_run:
-                    np.matmul(v[i:j], omap[i:j], out=out[i:j])
+                    np.matmul(v[i:j], np.swapaxes(omap[i:j], -1, -2), out=out[i:j])
                 else:  # all frames of the block's runs in one product
-                    np.matmul(v[i:j].reshape(-1, m), omap, out=out[i:j].reshape(-1, K))
+                    np.matmul(v[i:j].reshape(-1, m), omap.T, out=out[i:j].reshape(-1, K))
         return out.reshape(R, F * K)
 
     def output_blocks(

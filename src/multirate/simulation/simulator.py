@@ -625,16 +625,15 @@ def _fine_maps(
     c = lifted.stacked("C")[..., :, :n]  # the true plant's output (not a generator's)
     c_full = np.zeros((lifted.P, 1, lifted.n))
     c_full[..., :n] = c
-    maps = [lifted.state_map(s, C=c_full)]  # (P, K, 1, n_z + N)
+    maps = [lifted.state_map(s, C=c_full)[:, :, 0, :]]  # (P, K, n_z + N)
     window = np.column_stack([np.zeros_like(s), s])
     if dU is not None:
         gd = held_input_gains(A, -B, mu[:-1] * T, mu[1:] * T, window)  # (P, K, n_aug, N)
-        maps.append(c_full[:, None] @ gd)
+        maps.append((c_full[:, None] @ gd)[:, :, 0, :])
         n_frames, _, R = V_last.shape
         d_last = np.broadcast_to(runs_last(dU, 2), (n_frames, dU.shape[-1], R))
         V_last = np.concatenate([V_last, d_last], axis=1)
-    out_map = np.concatenate(maps, axis=-1)[:, :, 0, :]  # (P, K, m)
-    out_map = np.ascontiguousarray(np.swapaxes(out_map, -1, -2))  # (P, m, K)
+    out_map = maps[0] if len(maps) == 1 else np.concatenate(maps, axis=-1)  # (P, K, m)
     vectors = np.ascontiguousarray(np.moveaxis(V_last, -1, 0))  # (R, frames, m)
 
     def state_map() -> NDArray[np.float64]:
