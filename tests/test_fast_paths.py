@@ -187,8 +187,9 @@ def test_output_rows_only_equal_the_full_maps():
     t = np.linspace(0, 1.3e-4, 33)
     Phi, G = response_from_rest(A, B, starts, ends, 0.0, t)
     Pc, Gc = response_from_rest(A, B, starts, ends, 0.0, t, C=C)
-    assert np.array_equal(Pc, C[:, None] @ Phi)
-    assert np.array_equal(Gc, C[:, None] @ G)
+    # the rows are rolled forward on their own (another order of the same products)
+    assert _rel(Pc, C[:, None] @ Phi) < 1e-14
+    assert _rel(Gc, C[:, None] @ G) < 1e-14
 
 
 def test_lift_batch_is_lift_plant_by_plant():

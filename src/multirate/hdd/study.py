@@ -19,6 +19,7 @@ results. Assumptions (documented in the report):
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -482,6 +483,9 @@ class Reproduction:
     ptc_tracking_error : float
         Nominal PTC, max ``|x - x*|`` at the evaluation instants (trk).
     findings : Findings
+    seconds : dict
+        Wall time of each stage of :func:`reproduce` (``designs``, ``monte_carlo``:
+        Table 3 and the sensitivity rows, ``following``, ``rest``).
     """
 
     config: ReproduceConfig
@@ -498,6 +502,7 @@ class Reproduction:
     sensitivity: tuple[SensitivityRow, ...]
     ptc_tracking_error: float
     findings: Findings
+    seconds: dict[str, float] = field(default_factory=dict)
 
     def following_case(self, model: str, kind: str) -> FollowingCase:
         """The following-mode case of one disturbance model and controller kind.
@@ -932,7 +937,15 @@ def reproduce(
     Reproduction
     """
     cfg = cfg if cfg is not None else ReproduceConfig()
+    clock = [time.perf_counter()]
+    seconds: dict[str, float] = {}
+
+    def lap(stage: str) -> None:
+        clock.append(time.perf_counter())
+        seconds[stage] = clock[-1] - clock[-2]
+
     designs = _designs_of(cfg)  # before the workers start: they inherit it where they can
+    lap("designs")
     # every Monte Carlo task (Table 3 and the sensitivity rows) in one parallel map;
     # progress: one step per Table 3 seek, one per finished sensitivity row
     table_tasks = _seek_tasks(cfg, cfg.seeks, cfg.seed, cfg.resonance)
@@ -948,8 +961,15 @@ def reproduce(
     rest = results[len(table_tasks) :]
     per_row = [rest[i * len(g) : (i + 1) * len(g)] for i, g in enumerate(groups)]
     sensitivity = _sensitivity_rows(groups, per_row)
+    lap("monte_carlo")
     example = _example_seeks(designs, cfg)
     following = _following(cfg, progress)
+    lap("following")
+    nominal = _nominal_seeks(designs, cfg)
+    command = _command(designs)
+    ptc_error = _ptc_tracking_error(designs.ptc, cfg)
+    findings = _findings(cfg, designs, table3, example, sensitivity)
+    lap("rest")
     return Reproduction(
         config=cfg,
         pi_lead=designs.pi_lead,
@@ -958,11 +978,12 @@ def reproduce(
         zpetc=designs.zpetc,
         settling=designs.settling,
         table3=table3,
-        nominal_seeks=_nominal_seeks(designs, cfg),
+        nominal_seeks=nominal,
         example=example,
-        command=_command(designs),
+        command=command,
         following=following,
         sensitivity=sensitivity,
-        ptc_tracking_error=_ptc_tracking_error(designs.ptc, cfg),
-        findings=_findings(cfg, designs, table3, example, sensitivity),
+        ptc_tracking_error=ptc_error,
+        findings=findings,
+        seconds=seconds,
     )

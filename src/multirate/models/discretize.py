@@ -240,9 +240,11 @@ def response_from_rest(
     ``G(c_{k+1}) = e^{A d_k} G(c_k) + Gamma(d_k) S_k`` (``d_k`` the piece's length,
     ``S_k`` selecting the inputs that are on in it). Within a piece the times are
     reached the same way, each from the one before it (the first from the cut): on a
-    uniform fine grid every step has the same length, so a whole grid needs one block
-    exponential per piece and a handful of step lengths (lengths equal to 16 units in
-    the last place share one), where one per time was needed before. Exact to rounding
+    uniform fine grid every step has the same length, so a whole grid needs a few block
+    exponentials per piece (every 8th time is reached from the cut directly, which
+    keeps each chain of rounding short) and a handful of step lengths (lengths equal to
+    8 units in the last place of the instants share one), where one per time was
+    needed before. Exact to rounding
     (``e^{A s} e^{A r} = e^{A (s + r)}``); the rounding of a chain of ``k`` steps grows
     at most like ``k`` products, measured at 1e-15 relative on the fine grids of the
     library. :func:`held_input_gains` uses this whenever its windows share their start.
@@ -290,9 +292,13 @@ def response_from_rest(
     t_s, p_s = t1[order], piece[order]
     first = np.ones(t1.size, dtype=bool)
     first[1:] = p_s[1:] != p_s[:-1]
-    step = np.where(first, t_s - cuts[p_s], t_s - np.concatenate([[t0], t_s[:-1]]))
     rank = np.arange(t1.size) - np.maximum.accumulate(np.where(first, np.arange(t1.size), 0))
-    reps, which = _merge_lengths(np.concatenate([gaps, step]))
+    # every _CHAIN-th time of a piece starts again from the cut (a direct exponential),
+    # so a chain of rounding is at most _CHAIN steps long
+    anchor = rank % _CHAIN == 0
+    step = np.where(anchor, t_s - cuts[p_s], t_s - np.concatenate([[t0], t_s[:-1]]))
+    scale = float(max(abs(t0), top, np.max(np.abs(cuts))))
+    reps, which = _merge_lengths(np.concatenate([gaps, step]), scale)
     Phi_u, Gam_u = zoh_blocks(A_, B_, reps)  # (..., distinct lengths, n, .)
     P_cut = np.empty((*lead, cuts.size, n, n))
     P_cut[..., 0, :, :] = np.eye(n)
@@ -303,42 +309,75 @@ def response_from_rest(
         G_cut[..., k + 1, :, :] = Phi_k @ G_cut[..., k, :, :]
         G_cut[..., k + 1, :, :] += Gam_k @ S[k]
     which_t = which[gaps.size :]  # the step length of each time
-    # roll the state of every piece forward one time at a time (rank = place in the
-    # piece), transition and gains side by side: W = [Phi | G]
+    # Within a piece the inputs do not switch, so with r = t - cut:
+    #   x(t) = Phi(r) x(cut) + Gamma(r) u_on  and  x(cut) = P_cut x0 + G_cut u.
+    # Only the wanted rows of Phi(r) and Gamma(r) are rolled forward from time to time
+    # (rho = C Phi(r), gam = C Gamma(r); C = I for the whole state): the exponentials of
+    # one matrix commute, so rho' = rho Phi(d) and gam' = gam + rho Gamma(d) for a step d.
     pieces, slot = np.unique(p_s, return_inverse=True)
-    cur = np.concatenate([P_cut[..., pieces, :, :], G_cut[..., pieces, :, :]], axis=-1)
-    q = n if C_ is None else C_.shape[-2]
-    out = np.empty((*lead, t1.size, q, n + p * m))
+    rows = np.broadcast_to(np.eye(n), (*lead, n, n)) if C_ is None else C_
+    q = rows.shape[-2]
+    rho = np.array(np.broadcast_to(rows[..., None, :, :], (*lead, pieces.size, q, n)))
+    gam = np.zeros((*lead, pieces.size, q, m))
+    rho_t = np.empty((*lead, t1.size, q, n))
+    gam_t = np.empty((*lead, t1.size, q, m))
+    every = np.arange(pieces.size)
     for level in range(int(rank.max()) + 1):
         idx = np.flatnonzero(rank == level)
         sl = slot[idx]
         w = which_t[idx]
-        new = Phi_u[..., w, :, :] @ cur[..., sl, :, :]
-        new[..., n:] += Gam_u[..., w, :, :] @ S[p_s[idx]]
-        cur[..., sl, :, :] = new
-        at = order[idx]  # written where the time was given: no reordering copy
-        out[..., at, :, :] = new if C_ is None else C_[..., None, :, :] @ new
+        # on a uniform grid every piece takes the same step: views instead of gathers
+        step = slice(w[0], w[0] + 1) if np.all(w == w[0]) else w
+        whole = sl.size == pieces.size and np.array_equal(sl, every)
+        if level % _CHAIN == 0:  # from the cut itself
+            r0 = np.broadcast_to(rows[..., None, :, :], (*lead, sl.size, q, n))
+            g0 = np.zeros((*lead, sl.size, q, m))
+        else:
+            r0 = rho if whole else rho[..., sl, :, :]
+            g0 = gam if whole else gam[..., sl, :, :]
+        g1 = g0 + r0 @ Gam_u[..., step, :, :]
+        r1 = r0 @ Phi_u[..., step, :, :]
+        if whole:
+            rho, gam = r1, g1
+        else:
+            rho[..., sl, :, :], gam[..., sl, :, :] = r1, g1
+        at = order[idx]  # kept where the time was given: no reordering copy
+        rho_t[..., at, :, :], gam_t[..., at, :, :] = r1, g1
+    # then the maps, one piece at a time: [rho P_cut, rho G_cut + gam S]
+    out = np.empty((*lead, t1.size, q, n + p * m))
+    # (the times of a piece and their rows stacked as the rows of one product per plant)
+    for c in pieces:
+        at = order[p_s == c]
+        r_c = rho_t[..., at, :, :].reshape(*lead, at.size * q, n)
+        g_c = gam_t[..., at, :, :].reshape(*lead, at.size * q, m)
+        block = np.concatenate(
+            [r_c @ P_cut[..., c, :, :], r_c @ G_cut[..., c, :, :] + g_c @ S[c]], -1
+        )
+        out[..., at, :, :] = block.reshape(*lead, at.size, q, n + p * m)
     return out if joined else (out[..., :n], out[..., n:])
 
 
 # Interval lengths that differ by at most this many units in the last place of the
-# length share one exponential: the time itself carries about that rounding (it is a
-# difference of rounded instants), so e^{A s} is not better defined than that.
-_MERGE_ULPS = 16
+# instants' scale share one exponential: every length is a difference of rounded
+# instants and carries about that rounding already (the exponential's own uncertainty
+# from it is ||A t|| eps; merging adds at most 8 times that, 1e-15 on the library's grids).
+_MERGE_ULPS = 8
+# Longest chain of steps from one time to the next before starting again from a cut.
+_CHAIN = 8
 
 
 def _merge_lengths(
-    lengths: NDArray[np.float64],
+    lengths: NDArray[np.float64], scale: float
 ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
-    """Distinct lengths up to :data:`_MERGE_ULPS` relative, and each length's representative."""
+    """Distinct lengths up to :data:`_MERGE_ULPS` ulps of ``scale``, and each one's representative."""
     order = np.argsort(lengths, kind="stable")
     v = lengths[order]
-    tol = _MERGE_ULPS * np.finfo(float).eps
+    tol = _MERGE_ULPS * np.finfo(float).eps * scale
     new = np.ones(v.size, dtype=bool)
     # a new representative wherever the gap to the current one exceeds the tolerance
     rep = 0
     for i in range(1, v.size):
-        if v[i] - v[rep] > tol * v[rep]:
+        if v[i] - v[rep] > tol:
             rep = i
         else:
             new[i] = False
