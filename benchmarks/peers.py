@@ -322,10 +322,8 @@ def main() -> None:
         print(f"reproduce_{seeks}_seeks_{name}_s: {_best(walls)}")
         print(f"reproduce_{seeks}_seeks_{name}_peak_mb: {max(p for _, p in runs):.0f}")
     if args.baseline_commit:
-        base = min(w for w, _ in cli[args.baseline_commit])
-        print(
-            f"speedup_reproduce_vs_{args.baseline_commit}: {base / min(w for w, _ in cli['this']):.1f}"
-        )
+        ratio = min(w for w, _ in cli[args.baseline_commit]) / min(w for w, _ in cli["this"])
+        print(f"speedup_reproduce_vs_{args.baseline_commit}: {ratio:.1f}")
     if not args.quick:
         wall, peak = _cli_run(None, 20_000)
         print(f"reproduce_20000_seeks_s: {wall:.1f}")

@@ -369,7 +369,7 @@ _CHAIN = 8
 def _merge_lengths(
     lengths: NDArray[np.float64], scale: float
 ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
-    """Distinct lengths up to :data:`_MERGE_ULPS` ulps of ``scale``, and each one's representative."""
+    """Distinct lengths up to :data:`_MERGE_ULPS` ulps of ``scale``, and each one's index."""
     order = np.argsort(lengths, kind="stable")
     v = lengths[order]
     tol = _MERGE_ULPS * np.finfo(float).eps * scale
