@@ -206,7 +206,10 @@ from multirate.cli import main
 try:
     code = main(sys.argv[1:])
 finally:
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    # VmHWM restarts at exec (ru_maxrss of RUSAGE_SELF would carry the benchmark's own
+    # peak over from the fork); the workers report through RUSAGE_CHILDREN
+    with open("/proc/self/status") as status:
+        own = next(int(line.split()[1]) for line in status if line.startswith("VmHWM"))
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     print("PEAK_KB", max(own, kids), file=sys.stderr)
 sys.exit(code)

@@ -17,6 +17,10 @@ __all__ = ["FineGrid", "OpenLoopResponse", "SimulationResult"]
 # Fine-grid values per block when the grid is evaluated a block of runs at a time
 # (2 MB of float64: the block stays in the cache while it is written and reduced).
 BLOCK_VALUES = 1 << 18
+# ... and per product when the whole grid is written: 512 KB, the product's output stays
+# in the core's own cache (measured: 2000 x 41 x 80 values in 11 ms with blocks of 20
+# runs, 15 ms with 80 or 320, 13 ms in one product)
+_PRODUCT_VALUES = 1 << 16
 
 
 def frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -136,7 +140,7 @@ class FineGrid:
         R, F, m = v.shape
         K = self.points
         out = np.empty((R, F, K))
-        rows = max(1, BLOCK_VALUES // max(F * K, 1))
+        rows = max(1, _PRODUCT_VALUES // max(F * K, 1))
         with single_threaded_blas():
             for i in range(0, R, rows):
                 j = min(R, i + rows)
