@@ -165,9 +165,10 @@ class Plant:
             Newton's method on the coefficients), unless it reproduces ``num(s) / den(s)``
             clearly worse than the companion form on a frequency grid spanning the
             roots. The cascade stays exact for lightly damped modes spread over decades
-            (a companion form loses about a digit per mode there: 1e-4 relative at order
-            6, 1e-1 at 8, overflow from 16); the companion form is the better one for
-            repeated roots such as ``(tau s + 1)^4``, whose computed roots scatter.
+            (its lifted model agrees with the modal one to about 1e-11 up to order 20; a
+            companion form, even with the balanced exponentials of :func:`multirate.lift`,
+            to about 1e-9); the companion form is the better one for repeated roots such
+            as ``(tau s + 1)^4``, whose computed roots scatter.
 
         Examples
         --------
