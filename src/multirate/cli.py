@@ -109,6 +109,9 @@ _BOUNDS = {
     "kappa": _Range(-1.0, True, 1.0, True, "the mode's residue relative to the rigid body's"),
     "inputs": _Range(1, True, 64, True, "the input multiplicity N of the lifted frame"),
     "workers": _Range(1, True, 256, True, "processes for the Monte Carlo"),
+    "sensitivity_seeks": _Range(
+        1, True, 1_000_000, True, "seeks per setting of the resonance-sensitivity table"
+    ),
 }
 _EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
 _EXIT_BROKEN_PIPE = 128 + 13  # as if killed by SIGPIPE, what the shell reports for `cat`
@@ -142,8 +145,9 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
 def _config(args: argparse.Namespace) -> ReproduceConfig:
     given = (("resonance_hz", args.resonance_hz), ("zeta", args.zeta), ("kappa", args.kappa))
     resonance = {k: v for k, v in given if v is not None}
+    extra = {} if args.sensitivity_seeks is None else {"sensitivity_seeks": args.sensitivity_seeks}
     return ReproduceConfig(
-        seeks=args.seeks, seed=args.seed, resonance=resonance, workers=args.workers
+        seeks=args.seeks, seed=args.seed, resonance=resonance, workers=args.workers, **extra
     )
 
 
@@ -346,6 +350,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help=f"processes for the Monte Carlo, {b['workers']} (default: one per core; the "
         "results do not depend on it)",
+    )
+    rep.add_argument(
+        "--sensitivity-seeks",
+        type=int,
+        default=None,
+        help=f"seeks per setting of the resonance-sensitivity table, {b['sensitivity_seeks']} "
+        f"(default {ReproduceConfig.sensitivity_seeks}, at most --seeks)",
     )
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
