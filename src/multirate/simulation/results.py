@@ -80,6 +80,13 @@ class OpenLoopResponse:
     final_state: NDArray[np.float64]
 
 
+def _blocks(runs: int, per_run: int, values: int) -> Iterator[slice]:
+    """Consecutive slices of runs holding about ``values`` numbers each (one run at least)."""
+    rows = max(1, values // max(per_run, 1))
+    for i in range(0, runs, rows):
+        yield slice(i, min(runs, i + rows))
+
+
 @dataclass(frozen=True, eq=False)
 class FineGrid:
     """The exact fine grid of a simulation, as frame vectors and maps (evaluated on demand).
@@ -140,14 +147,12 @@ class FineGrid:
         R, F, m = v.shape
         K = self.points
         out = np.empty((R, F, K))
-        rows = max(1, _PRODUCT_VALUES // max(F * K, 1))
         with single_threaded_blas():
-            for i in range(0, R, rows):
-                j = min(R, i + rows)
+            for b in _blocks(R, F * K, _PRODUCT_VALUES):
                 if per_run:
-                    np.matmul(v[i:j], np.swapaxes(omap[i:j], -1, -2), out=out[i:j])
+                    np.matmul(v[b], np.swapaxes(omap[b], -1, -2), out=out[b])
                 else:  # all frames of the block's runs in one product
-                    np.matmul(v[i:j].reshape(-1, m), omap.T, out=out[i:j].reshape(-1, K))
+                    np.matmul(v[b].reshape(-1, m), omap.T, out=out[b].reshape(-1, K))
         return out.reshape(R, F * K)
 
     def output_blocks(
@@ -170,9 +175,7 @@ class FineGrid:
             yield slice(None), self.output()
             return
         R, F = self.vectors.shape[:2]
-        rows = max(1, values // max(F * self.points, 1))
-        for i in range(0, R, rows):
-            sel = slice(i, min(R, i + rows))
+        for sel in _blocks(R, F * self.points, values):
             yield sel, self.output(sel)
 
 
@@ -290,9 +293,8 @@ class SimulationResult:
             if pe.ndim == 1:
                 yield slice(None), pe
                 return
-            rows = max(1, values // max(pe.shape[-1], 1))
-            for i in range(0, pe.shape[0], rows):
-                yield slice(i, i + rows), pe[i : i + rows]
+            for sel in _blocks(pe.shape[0], pe.shape[-1], values):
+                yield sel, pe[sel]
             return
         dy = self.runout_fine
         for sel, y in self.fine_grid.output_blocks(values):
