@@ -21,7 +21,7 @@ LAYERS = [
     {"designs"},
     {"simulation"},
     {"hdd"},
-    {"cli", "__init__"},
+    {"cli", "__init__", "metrics"},
 ]
 
 
