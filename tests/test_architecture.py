@@ -20,7 +20,7 @@ LAYERS = [
     {"analysis"},
     {"designs"},
     {"simulation"},
-    {"hdd"},
+    {"hdd", "workflow"},
     {"cli", "__init__", "metrics"},
 ]
 

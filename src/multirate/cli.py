@@ -19,7 +19,8 @@ import os
 import sys
 import textwrap
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -173,17 +174,19 @@ def _mean(stats: SeekStats, *, fine: bool = False) -> str:
     return text + (f" [{stats.settled:.0%} settled]" if stats.settled < 1 else "")
 
 
-def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from tqdm import tqdm
+def _into_folder(
+    args: argparse.Namespace,
+    parser: argparse.ArgumentParser,
+    work: Callable[[Path], None],
+) -> int | None:
+    """Run ``work`` into a partial folder next to ``--out`` and put it in place when done.
 
-    from .hdd.report import OUTPUT_FILES, write_outputs
-    from .hdd.study import progress_total, reproduce
-
+    Returns an exit status for an early end, or None when the folder is in place.
+    """
     try:
         target = resolve_target(args.out)
     except Refused as exc:
         parser.error(str(exc))
-    cfg = _config(args)
     folder = OutputFolder(target, force=args.force, shown=args.out)
     try:
         folder.open()
@@ -201,18 +204,8 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
                 f"interrupted runs: {', '.join(folder.removed_stale)}"
             )
         assert folder.partial is not None
-        start = time.perf_counter()
-        try:  # the study and every file go to the partial folder; out appears when complete
-            bar = tqdm(
-                total=progress_total(cfg),
-                desc="reproducing",
-                unit="seek",
-                file=sys.stderr,
-                disable=args.quiet,
-            )
-            with bar:
-                rep = reproduce(cfg, progress=bar.update)
-            write_outputs(rep, folder.partial)
+        try:  # every file goes to the partial folder; out appears when complete
+            work(folder.partial)
             folder.commit()
         except Interrupted as exc:
             if folder.committed:
@@ -228,6 +221,35 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             f"warning: files appeared in the old {args.out} during the run; "
             f"it is kept as {folder.kept}"
         )
+    return None
+
+
+def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from tqdm import tqdm
+
+    from .hdd.report import OUTPUT_FILES, write_outputs
+    from .hdd.study import Reproduction, progress_total, reproduce
+
+    cfg = _config(args)
+    start = time.perf_counter()
+    done: list[Reproduction] = []
+
+    def work(partial: Path) -> None:
+        bar = tqdm(
+            total=progress_total(cfg),
+            desc="reproducing",
+            unit="seek",
+            file=sys.stderr,
+            disable=args.quiet,
+        )
+        with bar:
+            done.append(reproduce(cfg, progress=bar.update))
+        write_outputs(done[0], partial)
+
+    status = _into_folder(args, parser, work)
+    if status is not None:
+        return status
+    rep = done[0]
     shown = args.out.rstrip("/") or args.out
     print(f"wrote {shown}/ ({', '.join(OUTPUT_FILES)}) in {time.perf_counter() - start:.1f} s")
     partly = False
@@ -244,6 +266,43 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             "  means are over the seeks that settled within the simulated window "
             "(the settled fraction in brackets)"
         )
+    return 0
+
+
+def _design(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from .workflow import SpecError, build_designs, load_spec
+    from .workflow.report import write_design_outputs
+    from .workflow.verify import verify_designs
+
+    start = time.perf_counter()
+    try:  # the whole file is checked, and every design made, before the folder is touched
+        spec = load_spec(args.spec)
+        designs = build_designs(spec)
+    except SpecError as exc:
+        _say(f"{parser.prog}: error: {exc}")
+        return 2
+    written: list[list[str]] = []
+    verification = []
+
+    def work(partial: Path) -> None:
+        verification.append(verify_designs(designs))
+        command = f"multirate design {args.spec} --out {args.out}" + (" --force" * args.force)
+        written.append(write_design_outputs(verification[0], partial, command=command))
+
+    status = _into_folder(args, parser, work)
+    if status is not None:
+        return status
+    shown = args.out.rstrip("/") or args.out
+    print(
+        f"wrote {shown}/ ({len(written[0])} files: report.html, designs.json/.npz/.mat, "
+        f"c/{spec.prefix}_*.h/.c) in {time.perf_counter() - start:.1f} s"
+    )
+    for c in verification[0].checks:
+        m = c.margins_true
+        state = "UNSTABLE" if not m.stable else f"PM {m.phase_margin_deg:.1f} deg"
+        print(f"  {c.design.name}: {c.design.kind}; verification plant {state}")
+    for w in verification[0].warnings:
+        print(f"  warning: {w}")
     return 0
 
 
@@ -360,6 +419,28 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
+    des = sub.add_parser(
+        "design",
+        help="design, verify and generate C code from a design file (TOML)",
+        description=(
+            "Read SPEC (a TOML design file: plant, timing, the controllers wanted and what "
+            "to verify; see docs/design-files.md and examples/), design every controller, "
+            "verify it on the verification plant, and write into OUT: report.html with its "
+            "figures, designs.json / designs.npz / designs.mat, C99 code c/PREFIX_NAME.h/.c "
+            "per design, spec.toml and summary.json. A spec with an error is refused before "
+            "anything is written (exit status 2), naming the line, key, value and what was "
+            "expected."
+        ),
+        epilog="OUT is written like reproduce's: atomically, refused unless new, empty or an "
+        "earlier multirate output (--force), never half-written.",
+    )
+    des.add_argument("spec", help="the design file (.toml)")
+    des.add_argument("--out", required=True, help="output folder (created; see reproduce)")
+    des.add_argument(
+        "--force", action="store_true", help="replace --out if it is an earlier multirate output"
+    )
+    des.add_argument("--quiet", action="store_true", help="no messages on stderr")
+    des.set_defaults(func=_design)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
     demo.add_argument(
         "--inputs",
@@ -412,8 +493,8 @@ def _run(argv: Sequence[str] | None) -> int:
         parser.print_help()
         return 0
     _validate(parser, args)
-    if args.func is _reproduce:
-        return _reproduce(args, parser)
+    if args.func in (_reproduce, _design):
+        return int(args.func(args, parser))
     return int(args.func(args))
 
 
