@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -28,6 +29,8 @@ from multirate.workflow.verify import verify_designs
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SPECS = sorted(EXAMPLES.glob("*.toml"))
 CC = shutil.which("gcc") or shutil.which("cc")
+if CC is None and os.environ.get("MULTIRATE_REQUIRE_CC"):  # CI: the C code must be checked
+    raise RuntimeError("MULTIRATE_REQUIRE_CC is set but there is no C compiler (gcc or cc)")
 
 MINIMAL = """
 [plant]
