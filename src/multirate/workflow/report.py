@@ -176,7 +176,7 @@ def _summary(v: Verification) -> dict[str, Any]:
             "condition_number": c.design.condition_number,
             "margins_design": _m(c.margins_design),
             "margins_verification": _m(c.margins_true),
-            "peak_input": c.peak_input,
+            "peak_input": None if math.isnan(c.peak_input) else c.peak_input,
             "warnings": c.warnings,
         }
         if c.seek_time_s is not None:
@@ -266,7 +266,28 @@ def _html(v: Verification, figures: dict[str, list[str]], files: list[str], comm
             f"<tr><td>{esc(c.design.name)}</td><td>{_fmt(c.runout_steady_pe[0])}</td>"
             f"<td>{_fmt(c.runout_steady_pe[1])}</td><td>{esc(inter) or '-'}</td></tr>"
         )
-    sections = [designs]
+    ctrl = ""
+    for c in v.checks:
+        fb = c.design.feedback
+        poles = np.linalg.eigvals(np.asarray(fb.A)) if fb.nstates else np.zeros(0)
+        largest = float(np.max(np.abs(poles))) if poles.size else 0.0
+        rows_ff = c.design.feedforward
+        extra = f", {len(rows_ff.t)} feedforward rows" if rows_ff is not None else ""
+        mats = "".join(
+            f"<p>{k} =</p><pre>{esc(np.array2string(np.asarray(getattr(fb, k)), precision=6))}"
+            "</pre>"
+            for k in "ABCD"
+        )
+        ctrl += (
+            f"<details><summary><b>{esc(c.design.name)}</b>: order {fb.nstates}, "
+            f"{fb.noutputs} output(s), largest pole magnitude {_fmt(largest, 6)}{extra}"
+            f"</summary>{mats}</details>"
+        )
+    controllers = (
+        "<h2>Controllers</h2><p>Each C2 at dt = T_f (the exports hold them to full "
+        "precision).</p>" + ctrl
+    )
+    sections = [designs, controllers]
     if seek_rows:
         sections.append(
             "<h2>Seeks</h2><p>Time until the error stays within the band, on the fine grid "

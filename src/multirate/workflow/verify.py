@@ -69,7 +69,7 @@ class DesignCheck:
     steady : list of SteadyStateProfile
         Steady-state inter-sample error per runout frequency (design plant; rejection).
     peak_input : float
-        Largest ``|u|`` in the simulations.
+        Largest ``|u|`` in the simulations (nan when the design has none of its own).
     warnings : list of str
     """
 
@@ -216,7 +216,9 @@ def _check(d: Design, ds: DesignSet, plants: tuple[Plant, ...]) -> DesignCheck:
             if f > 0
         ]
         peak = max(peak, float(np.max(np.abs(runout.u))))
-    if peak > v.input_limit:
+    if seek is None and runout is None:
+        peak = math.nan  # the feedback alone: simulated within the tracking designs
+    elif peak > v.input_limit:
         warnings.append(
             f"the input reaches {peak:.3g} {spec.input_unit}, beyond the stated limit "
             f"{v.input_limit:g} {spec.input_unit}"
