@@ -53,6 +53,32 @@ class GopinathObserver:
         return np.asarray(np.linalg.eigvals(self.A_hat), dtype=np.complex128)
 
 
+# A mode with a Hautus margin below this is treated as unreachable (unobservable); above
+# it, the placement itself is checked: the poles it achieves must be the ones asked for.
+_UNREACHABLE = 1e-13
+_PLACED = 1e-6
+
+
+def _hautus(A: NDArray[np.float64], B: NDArray[np.float64]) -> float:
+    """Smallest ``sigma_min([A - lambda I, B])`` over the eigenvalues, relative to ``||[A, B]||``.
+
+    Zero for an uncontrollable mode (Popov-Belevitch-Hautus). The Krylov matrix
+    ``[B, A B, ..]`` is far worse conditioned for slow modes sampled fast (runout
+    harmonics at a 26 kHz frame: 1e-12 for a controllable pair); this test is not.
+    """
+    n = A.shape[0]
+    if n == 0:
+        return 1.0
+    scale = float(np.linalg.norm(np.hstack([A, B]), 2)) or 1.0
+    return (
+        min(
+            float(np.linalg.svd(np.hstack([A - lam * np.eye(n), B]), compute_uv=False)[-1])
+            for lam in np.linalg.eigvals(A)
+        )
+        / scale
+    )
+
+
 def place(
     A: NDArray[np.float64], b: NDArray[np.float64], poles: NDArray[np.complex128]
 ) -> NDArray[np.float64]:
@@ -76,27 +102,51 @@ def place(
     accept for one input) use Ackermann's formula.
     """
     n = A.shape[0]
-    ctrb = np.column_stack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
-    scaled = ctrb / np.maximum(np.linalg.norm(ctrb, axis=0, keepdims=True), 1e-300)
-    sv = np.linalg.svd(scaled, compute_uv=False) if n else np.ones(1)
-    if n and not sv[-1] > 1e-10 * sv[0]:
+    margin = _hautus(A, b.reshape(n, 1))
+    if not margin > _UNREACHABLE:
         raise ValueError(
             "the pair (A, b) is not controllable: its poles cannot all be placed (smallest "
-            f"scaled singular value of the controllability matrix {sv[-1]:.3g}); an "
+            f"scaled singular value of the Hautus test {margin:.3g}); an "
             "uncontrollable plant (or disturbance model) cannot be regulated this way"
         )
     if np.unique(np.round(poles, 12)).size == poles.size:
         # distinct poles: scipy's numerically robust algorithm
         import scipy.signal  # imported on first use (0.3 s)
 
-        return scipy.signal.place_poles(A, b.reshape(n, 1), poles).gain_matrix[0]
+        k = scipy.signal.place_poles(A, b.reshape(n, 1), poles).gain_matrix[0]
+        return _checked_placement(A, b, k, poles)
+    ctrb = np.column_stack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
     coeffs = np.real_if_close(np.poly(poles))
     if np.iscomplexobj(coeffs):
         raise ValueError(f"poles must be real or come in conjugate pairs; got {fmt(poles)}")
     phi = sum(c * np.linalg.matrix_power(A, n - k) for k, c in enumerate(coeffs))
     en = np.zeros(n)
     en[-1] = 1.0
-    return np.linalg.solve(ctrb.T, en) @ phi
+    return _checked_placement(A, b, np.linalg.solve(ctrb.T, en) @ phi, poles)
+
+
+def _checked_placement(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    k: NDArray[np.float64],
+    poles: NDArray[np.complex128],
+) -> NDArray[np.float64]:
+    """``k``, after checking that ``A - b k`` has the characteristic polynomial asked for.
+
+    The polynomial's coefficients are compared (to 1e-6 of their size): repeated poles
+    are ill-conditioned as roots, not as coefficients.
+    """
+    got = np.real_if_close(np.poly(np.linalg.eigvals(A - np.outer(b, k))))
+    want = np.real_if_close(np.poly(np.asarray(poles, dtype=complex)))
+    err = float(np.max(np.abs(got - want)) / max(float(np.max(np.abs(want))), 1.0))
+    if not err < _PLACED:
+        raise ValueError(
+            "the poles cannot be placed accurately: the pair (A, b) is (nearly) "
+            f"uncontrollable, the characteristic polynomial placed misses the one asked for "
+            f"by {err:.3g} relative; an uncontrollable plant (or disturbance model) cannot "
+            "be regulated this way"
+        )
+    return np.asarray(k, dtype=np.float64)
 
 
 def gopinath_observer(
@@ -154,12 +204,11 @@ def gopinath_observer(
         )
     if np.any(np.abs(p) >= 1.0):
         raise ValueError(f"observer poles must lie inside the unit circle; got {fmt(p)}")
-    obs = np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(n)])
-    sv = np.linalg.svd(obs / np.linalg.norm(obs, axis=1, keepdims=True), compute_uv=False)
-    if sv[-1] < 1e-10 * sv[0]:
+    worst = _hautus(A.T, C.T)  # observability of (A, C) = controllability of (A^T, C^T)
+    if not worst > _UNREACHABLE:
         raise ValueError(
             "(A, C) is not observable: the observer cannot estimate every state "
-            f"(smallest scaled singular value of the observability matrix {sv[-1]:.3g})"
+            f"(smallest scaled singular value of the Hautus test {worst:.3g})"
         )
     V = scipy.linalg.null_space(C).T  # (n-1, n), orthonormal rows orthogonal to C
     T = np.vstack([C, V])

@@ -1,0 +1,293 @@
+"""The NSS HDD benchmark as data: plants, timing, disturbances and its track-following score.
+
+The parameters are the benchmark's (versions 1 and 2 of the IEEJ/NSS HDD benchmark,
+transcribed in ``data/nss_plant.json`` and ``data/nss_dist.json``):
+
+- plant ``P(s) = Kp (1 + dKp) sum_i G_i / (s^2 + 2 zeta_i w_i s + w_i^2) e^{-Td s}`` from the
+  VCM current [A] to the head position [track], ``Td = 10 us``; every perturbed mode set
+  (10 in version 1, 18 in version 2) times the loop-gain changes 0, +10 %, -10 % are the
+  cases (30 and 54); the nominal design model keeps mode 1 only;
+- timing: ``T_s = 60 / 7200 / 220 = 37.88 us``, the input changes twice per sample
+  (``T_u = T_s / 2``): a multirate plant by construction;
+- disturbances: sensor noise (0.015 track per sample), force disturbance (1e-4 A per
+  ``T_u`` sample, at the plant input), disk flutter (white noise through nine resonant
+  filters ``pk 2 zeta w^2 / (s^2 + 2 zeta w s + w^2)``, exact at the samples), and runout at
+  1x, 2x, 3x of 120 Hz (0.15, 0.03, 0.006 track, phases drawn from the seed) plus the
+  220-sample RRO sequence of one revolution.
+
+Our random number generators are numpy's, seeded with the benchmark's seeds (1 force, 2
+sensor, 3 flutter, 4 RRO phases): reproducible, not the same draws as the original's.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._recursion import recurse
+from .._validation import as_array, check_integer, fmt
+from ..models.discretize import zoh_blocks
+from ..models.plant import Plant
+from ..models.timing import FrameTiming
+from ..simulation.metrics import PESStatistics, pes_statistics
+
+__all__ = [
+    "VERSIONS",
+    "Case",
+    "Disturbance",
+    "FrameSamples",
+    "cases",
+    "disturbance",
+    "nominal_model",
+    "parameters",
+    "score",
+    "timing",
+]
+
+VERSIONS = (1, 2)
+#: The score drops the first 10 ms of every record.
+DROP_S = 10e-3
+
+
+@cache
+def _data(name: str) -> dict[str, Any]:
+    text = resources.files("multirate.nss").joinpath("data", name).read_text(encoding="utf-8")
+    return dict(json.loads(text))
+
+
+def parameters(version: int = 1) -> dict[str, Any]:
+    """The benchmark's plant and disturbance parameters of one version, as transcribed.
+
+    Parameters
+    ----------
+    version : {1, 2}
+
+    Returns
+    -------
+    dict
+        ``{"plant": {...}, "disturbance": {...}}`` with the benchmark's own names.
+    """
+    if version not in VERSIONS:
+        raise ValueError(f"version must be 1 or 2; got {version!r}")
+    key = f"v{version}"
+    return {"plant": _data("nss_plant.json")[key], "disturbance": _data("nss_dist.json")[key]}
+
+
+def timing(version: int = 1) -> FrameTiming:
+    """``T_s`` with two input changes per sample (``T_u = T_s / 2``).
+
+    Parameters
+    ----------
+    version : {1, 2}
+
+    Returns
+    -------
+    FrameTiming
+    """
+    p = parameters(version)["plant"]
+    return FrameTiming.uniform(
+        float(p["Ts_PES_s"]), inputs=round(p["Ts_PES_s"] / p["Tu_plant_input_s"])
+    )
+
+
+@dataclass(frozen=True)
+class Case:
+    """One plant of the benchmark's population.
+
+    Attributes
+    ----------
+    id : str
+        ``"v1-p03-k+10"``: version, mode set (1-based, 1 is nominal), loop-gain change.
+    plant : Plant
+    mode_set : int
+    gain_change : float
+        Relative loop-gain change ``dKp``.
+    """
+
+    id: str
+    plant: Plant
+    mode_set: int
+    gain_change: float
+
+    @property
+    def nominal(self) -> bool:
+        """The nominal mode set at the nominal gain."""
+        return self.mode_set == 1 and self.gain_change == 0
+
+
+def _plant(p: dict[str, Any], row: int, dkp: float, *, modes: slice = slice(None)) -> Plant:
+    f = np.asarray(p["MechFn_Hz"][row], dtype=float)[modes]
+    z = np.asarray(p["MechZeta"][row], dtype=float)[modes]
+    g = np.asarray(p["MechGain"][row], dtype=float)[modes]
+    return Plant.modal(p["Kp_track_per_s2A"] * (1 + dkp), f, z, g, delay=p["Td_input_delay_s"])
+
+
+def cases(version: int = 1) -> tuple[Case, ...]:
+    """Every plant x loop-gain case, the nominal one first.
+
+    Parameters
+    ----------
+    version : {1, 2}
+
+    Returns
+    -------
+    tuple of Case
+        30 cases for version 1, 54 for version 2.
+    """
+    p = parameters(version)["plant"]
+    out = []
+    for row in range(len(p["MechFn_Hz"])):
+        for dkp in p["DeltaKp"]:
+            cid = f"v{version}-p{row + 1:02d}-k{round(dkp * 100):+d}"
+            out.append(Case(cid, _plant(p, row, float(dkp)), row + 1, float(dkp)))
+    return tuple(out)
+
+
+def nominal_model(version: int = 1) -> Plant:
+    """The benchmark's nominal design model: mode 1 only (90 Hz, zeta 0.5), with the delay.
+
+    Parameters
+    ----------
+    version : {1, 2}
+
+    Returns
+    -------
+    Plant
+    """
+    return _plant(parameters(version)["plant"], 0, 0.0, modes=slice(0, 1))
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """One realization of the benchmark's disturbances over a record.
+
+    Attributes
+    ----------
+    noise : ndarray, shape (F,)
+        Sensor noise at the samples (track).
+    force : ndarray, shape (F, N)
+        Force disturbance held on each input interval (A), at the plant input.
+    output : ndarray, shape (F,)
+        Flutter plus runout at the samples (track): what the head must follow.
+    rro : ndarray, shape (F,)
+        Its repeatable part (runout sinusoids and the RRO sequence).
+    """
+
+    noise: NDArray[np.float64]
+    force: NDArray[np.float64]
+    output: NDArray[np.float64]
+    rro: NDArray[np.float64]
+
+
+def _flutter(
+    d: dict[str, Any], frames: int, Ty: float, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Sum of the resonant flutter filters driven by white noise, exact at the samples."""
+    out = np.zeros(frames)
+    for fz, zeta, pk in zip(
+        d["FlutterFreq_Hz"], d["FlutterFreqZeta"], d["AmpFlutterDist"], strict=True
+    ):
+        w = 2 * np.pi * fz
+        A = np.array([[0.0, 1.0], [-(w**2), -2 * zeta * w]])
+        B = np.array([[0.0], [pk * 2 * zeta * w**2]])
+        Phi, Gam = zoh_blocks(A, B, [Ty])
+        noise = rng.standard_normal(frames) / np.sqrt(2 * Ty)  # the benchmark's white noise
+        x, _ = recurse(Phi[0], np.zeros(2), noise[:, None] * Gam[0][:, 0])
+        out += x[:, 0]
+    return out
+
+
+def disturbance(version: int, frames: int, N: int = 2) -> Disturbance:
+    """The benchmark's disturbances for ``frames`` samples from ``t = 0``, from its seeds.
+
+    Parameters
+    ----------
+    version : {1, 2}
+    frames : int
+        Record length in samples of ``T_s``.
+    N : int, optional
+        Input changes per sample (2 in the benchmark): the force disturbance's resolution.
+
+    Returns
+    -------
+    Disturbance
+    """
+    d = parameters(version)["disturbance"]
+    F = check_integer("frames", frames, minimum=1)
+    Ts = float(d["Ts_PES_s"])
+    t = np.arange(F) * Ts
+    noise = float(d["SensorNoise_sigma_per_sample_track"]) * np.random.default_rng(
+        d["Seed_SensorNoise"]
+    ).standard_normal(F)
+    force = float(d["ForceDist_sigma_per_Tu_sample_A"]) * np.random.default_rng(
+        d["Seed_ForceDist"]
+    ).standard_normal((F, N))
+    flutter = _flutter(d, F, Ts, np.random.default_rng(d["Seed_FlutterDist"]))
+    phases = np.random.default_rng(d["Seed_RRODist"]).uniform(0, 2 * np.pi, len(d["FreqRRO_Hz"]))
+    rro = sum(
+        a * np.sin(2 * np.pi * f * t + ph)
+        for f, a, ph in zip(d["FreqRRO_Hz"], d["AmpRRO_track"], phases, strict=True)
+    )
+    seq = np.asarray(d["RROSequence"], dtype=float)
+    rro = np.asarray(rro) + seq[np.arange(F) % seq.size]
+    return Disturbance(noise, force, flutter + rro, rro)
+
+
+class FrameSamples:
+    """A signal known at the frame instants only (the benchmark's sampled disturbances).
+
+    Parameters
+    ----------
+    values : array_like, shape (F,)
+        Its value at ``i T_s``.
+    period : float
+        ``T_s`` (s).
+
+    Notes
+    -----
+    Called by :func:`multirate.simulate` on the frame instants; asked for any other
+    instant (a fine grid), it refuses rather than interpolate.
+    """
+
+    def __init__(self, values: ArrayLike, period: float) -> None:
+        self.values = as_array("values", values).reshape(-1)
+        self.period = float(period)
+
+    def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
+        tt = np.asarray(t, dtype=float)
+        k = np.rint(tt / self.period).astype(int)
+        if np.any(np.abs(k * self.period - tt) > 1e-9 * self.period) or np.any(
+            (k < 0) | (k >= self.values.size)
+        ):
+            raise ValueError(
+                "this disturbance is known at the frame instants 0 .. "
+                f"{self.values.size - 1} T_s only; simulate with fine=None (got t = {fmt(tt)})"
+            )
+        return np.asarray(self.values[k], dtype=np.float64)
+
+
+def score(pes_track: ArrayLike, version: int = 1) -> PESStatistics:
+    """The benchmark's track-following score of a PES record at the samples.
+
+    Parameters
+    ----------
+    pes_track : array_like, shape (..., F)
+        Position error at the samples from ``t = 0``, in tracks.
+    version : {1, 2}
+
+    Returns
+    -------
+    PESStatistics
+        In % of the track pitch: the first 10 ms dropped, whole revolutions of 220
+        sectors; ``nrro_3sigma`` is the NRPE 3-sigma, ``rro_pp`` the RPE peak-to-peak.
+    """
+    p = parameters(version)["plant"]
+    spr = int(p["num_servo"])
+    drop = int(np.ceil(DROP_S / p["Ts_PES_s"] - 1e-9))
+    return pes_statistics(100.0 * as_array("pes_track", pes_track, finite=False), spr, discard=drop)
