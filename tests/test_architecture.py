@@ -20,7 +20,7 @@ LAYERS = [
     {"analysis"},
     {"designs"},
     {"simulation"},
-    {"hdd", "workflow"},
+    {"hdd", "workflow", "nss"},
     {"cli", "__init__", "metrics"},
 ]
 

@@ -1,9 +1,10 @@
-"""Independent tasks on this machine's cores (infrastructure for the studies).
+"""Independent tasks on this machine's cores or on a Dask cluster (infrastructure).
 
-A Monte Carlo is a list of independent, individually seeded tasks: its result does not
-depend on where or in which order they run. :func:`map_tasks` runs them in worker
-processes (one per core by default) and returns the results in task order, equal to a
-serial run.
+A Monte Carlo or a sweep is a list of independent, individually seeded tasks: its result
+does not depend on where or in which order they run. :func:`map_tasks` runs them in
+worker processes on this machine (one per core by default; nothing to set up) or, given
+a scheduler, on a ``dask.distributed`` cluster, and returns the results in task order,
+equal to a serial run.
 
 The workers run single-threaded BLAS: with two processes on two cores, BLAS threads
 would only compete (measured: the Monte Carlo of ``multirate reproduce`` takes the same
@@ -62,8 +63,9 @@ def map_tasks(
     workers: int | None = None,
     progress: Callable[[int], object] | None = None,
     weights: Iterable[int] | None = None,
+    scheduler: object | None = None,
 ) -> list[_R]:
-    """``[fn(task) for task in tasks]``, on several processes.
+    """``[fn(task) for task in tasks]``, on several processes or a Dask cluster.
 
     Parameters
     ----------
@@ -78,6 +80,11 @@ def map_tasks(
         Called with each finished task's weight, in task order.
     weights : iterable of int, optional
         Progress weight of each task (default 1).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler: its address (``"tcp://host:8786"``), ``"local"`` for a
+        ``LocalCluster`` started for this call, or a connected ``Client``. The functions
+        and tasks must then be importable and picklable on the workers (the library's
+        are). Progress is reported as the cluster finishes tasks.
 
     Returns
     -------
@@ -89,6 +96,8 @@ def map_tasks(
     w = [1] * len(tasks) if weights is None else list(weights)
     if len(w) != len(tasks):
         raise ValueError(f"weights has {len(w)} entries for {len(tasks)} tasks")
+    if scheduler is not None:
+        return _on_dask(fn, tasks, scheduler, n, progress, w)
     n = min(n, len(tasks))
     results: list[_R] = []
     if n <= 1:
@@ -112,3 +121,44 @@ def map_tasks(
     finally:
         pool.join()
     return results
+
+
+def _on_dask(
+    fn: Callable[[_T], _R],
+    tasks: Sequence[_T],
+    scheduler: object,
+    workers: int,
+    progress: Callable[[int], object] | None,
+    weights: list[int],
+) -> list[_R]:
+    """The tasks on a ``dask.distributed`` cluster; results in task order."""
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if isinstance(scheduler, Client):
+        client, own = scheduler, False
+    elif scheduler == "local":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        client, own = Client(cluster), True
+    elif isinstance(scheduler, str):
+        client, own = Client(scheduler), True
+    else:
+        raise TypeError(
+            "scheduler must be a Dask scheduler address, 'local' or a distributed.Client; "
+            f"got {type(scheduler).__name__}"
+        )
+    try:
+        futures = client.map(fn, list(tasks), pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        results: list[object] = [None] * len(futures)
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            results[i] = fut.result()
+            if progress is not None:
+                progress(weights[i])
+        return results  # type: ignore[return-value]
+    finally:
+        if own:
+            client.close()
+        if cluster is not None:
+            cluster.close()

@@ -21,7 +21,7 @@ import textwrap
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -148,7 +148,12 @@ def _config(args: argparse.Namespace) -> ReproduceConfig:
     resonance = {k: v for k, v in given if v is not None}
     extra = {} if args.sensitivity_seeks is None else {"sensitivity_seeks": args.sensitivity_seeks}
     return ReproduceConfig(
-        seeks=args.seeks, seed=args.seed, resonance=resonance, workers=args.workers, **extra
+        seeks=args.seeks,
+        seed=args.seed,
+        resonance=resonance,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        **extra,
     )
 
 
@@ -306,6 +311,179 @@ def _design(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     return 0
 
 
+# 10 ms (264 samples) dropped, then 2 whole revolutions of 220 samples
+_MIN_REVOLUTIONS = 4
+
+
+def _scheduler_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the independent tasks on a Dask cluster: its scheduler's address "
+        "(tcp://host:8786), or 'local' for a LocalCluster on this machine (default: "
+        "processes on this machine, no cluster needed); results equal a serial run",
+    )
+
+
+def _progress_bar(total: int, desc: str, quiet: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="case", file=sys.stderr, disable=quiet)
+
+
+def _benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from .nss import drive as nss_drive
+    from .nss.report import OUTPUT_FILES as NSS_FILES
+    from .nss.report import write_benchmark_outputs
+    from .nss.study import CONTROLLERS, design_controller, score_controller
+    from .workflow.export import read_designs
+
+    if args.revolutions < _MIN_REVOLUTIONS:
+        parser.error(
+            f"--revolutions must be an integer >= {_MIN_REVOLUTIONS} (the score drops 10 ms "
+            f"and needs 2 whole revolutions after it); got {args.revolutions}"
+        )
+    v = args.nss_version
+    designs: dict[str, Any] = {}
+    for item in args.controller:
+        path, _, name = item.rpartition(":")
+        if not path or not name:
+            parser.error(f"--controller must be FILE:NAME (e.g. designs.json:pdr); got {item!r}")
+        try:
+            exp = read_designs(path)
+            d = exp.designs[name]
+        except (OSError, ValueError, KeyError) as exc:
+            parser.error(f"--controller {item}: cannot read design {name!r} from {path}: {exc}")
+        if abs(d.timing.period - nss_drive.timing(v).period) > 1e-12 * d.timing.period:
+            parser.error(
+                f"--controller {item}: its frame period {d.timing.period:.6g} s is not the "
+                f"benchmark's T_s = {nss_drive.timing(v).period:.6g} s"
+            )
+        designs[f"{Path(path).stem}:{name}"] = (d.feedback, d.timing)
+    for name in CONTROLLERS:
+        designs = {name: design_controller(name, v), **designs}
+    designs = {k: designs[k] for k in [*CONTROLLERS, *(k for k in designs if k not in CONTROLLERS)]}
+    start = time.perf_counter()
+    scores: dict[str, Any] = {}
+    n_cases = len(nss_drive.cases(v))
+
+    def work(partial: Path) -> None:
+        with _progress_bar(n_cases * len(designs), "scoring", args.quiet) as bar:
+            for name, (fb, tm) in designs.items():
+                scores[name] = score_controller(
+                    name,
+                    fb,
+                    tm,
+                    version=v,
+                    revolutions=args.revolutions,
+                    workers=args.workers,
+                    scheduler=args.scheduler,
+                    progress=bar.update,
+                )
+        command = f"multirate benchmark nss --version {v} --revolutions {args.revolutions}"
+        write_benchmark_outputs(
+            scores, designs, partial, version=v, revolutions=args.revolutions, command=command
+        )
+
+    status = _into_folder(args, parser, work)
+    if status is not None:
+        return status
+    shown = args.out.rstrip("/") or args.out
+    print(f"wrote {shown}/ ({', '.join(NSS_FILES)}) in {time.perf_counter() - start:.1f} s")
+    for name, sc in scores.items():
+        s = sc.summary()
+        print(
+            f"  {name}: NRPE 3-sigma mean {s['mean']['nrpe_3sigma_pct']:.2f} % worst "
+            f"{s['worst']['nrpe_3sigma_pct']:.2f} %, RPE p-p mean {s['mean']['rpe_pp_pct']:.2f} "
+            f"% worst {s['worst']['rpe_pp_pct']:.2f} %"
+            + ("" if sc.stable_everywhere else "; UNSTABLE on some case")
+        )
+    return 0
+
+
+def _grid(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, list[float]]:
+    grid: dict[str, list[float]] = {}
+    for item in items:
+        name, _, values = item.partition("=")
+        try:
+            vals = [float(x) for x in values.split(",") if x.strip()]
+        except ValueError:
+            vals = []
+        if not name or not vals or not all(math.isfinite(x) for x in vals):
+            parser.error(f"--grid must be NAME=V1,V2,.. with finite numbers; got {item!r}")
+        grid[name.strip()] = vals
+    if not grid:
+        parser.error("--grid is required (at least one NAME=V1,V2,..)")
+    return grid
+
+
+def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    import csv
+    import json
+
+    from .nss import drive as nss_drive
+    from .nss.study import DESIGN, sweep
+
+    grid = _grid(parser, args.grid)
+    unknown = set(grid) - set(DESIGN[args.controller])
+    if unknown:
+        parser.error(
+            f"--grid: {args.controller} has the parameters {sorted(DESIGN[args.controller])}; "
+            f"got {sorted(unknown)}"
+        )
+    if args.revolutions < _MIN_REVOLUTIONS:
+        parser.error(
+            f"--revolutions must be an integer >= {_MIN_REVOLUTIONS} (the score drops 10 ms "
+            f"and needs 2 whole revolutions after it); got {args.revolutions}"
+        )
+    total = math.prod(len(v) for v in grid.values()) * len(nss_drive.cases(args.nss_version))
+    start = time.perf_counter()
+    points: list[Any] = []
+
+    def work(partial: Path) -> None:
+        with _progress_bar(total, "sweeping", args.quiet) as bar:
+            points.extend(
+                sweep(
+                    args.controller,
+                    grid,
+                    version=args.nss_version,
+                    revolutions=args.revolutions,
+                    workers=args.workers,
+                    scheduler=args.scheduler,
+                    progress=bar.update,
+                )
+            )
+        rows = []
+        for p in points:
+            row: dict[str, Any] = dict(p.params)
+            if p.scores is None:
+                row.update(error=p.error)
+            else:
+                s = p.scores.summary()
+                row.update(
+                    mean_nrpe_3sigma_pct=s["mean"]["nrpe_3sigma_pct"],
+                    worst_nrpe_3sigma_pct=s["worst"]["nrpe_3sigma_pct"],
+                    mean_rpe_pp_pct=s["mean"]["rpe_pp_pct"],
+                    worst_rpe_pp_pct=s["worst"]["rpe_pp_pct"],
+                    stable_on_every_case=p.scores.stable_everywhere,
+                )
+            rows.append(row)
+        (partial / "sweep.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+        keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in grid, k))
+        with open(partial / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=keys)
+            w.writeheader()
+            w.writerows(rows)
+
+    status = _into_folder(args, parser, work)
+    if status is not None:
+        return status
+    shown = args.out.rstrip("/") or args.out
+    print(f"wrote {shown}/ (sweep.json, sweep.csv) in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
 _REPRODUCE_EPILOG = """\
 option ranges (checked before anything is computed; a value outside exits with status 2):
 {ranges}
@@ -417,6 +595,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"seeks per setting of the resonance-sensitivity table, {b['sensitivity_seeks']} "
         f"(default {ReproduceConfig.sensitivity_seeks}, at most --seeks)",
     )
+    _scheduler_option(rep)
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
     des = sub.add_parser(
@@ -441,6 +620,60 @@ def build_parser() -> argparse.ArgumentParser:
     )
     des.add_argument("--quiet", action="store_true", help="no messages on stderr")
     des.set_defaults(func=_design)
+    ben = sub.add_parser(
+        "benchmark",
+        help="score track following on the NSS HDD benchmark",
+        description=(
+            "Design the multi-harmonic PDR (N = 2), the single-rate DOB and PI-lead on the "
+            "NSS HDD benchmark's nominal model, and score them (and any --controller) on "
+            "every plant x loop-gain case: NRPE 3-sigma and RPE peak-to-peak in % of the track "
+            "pitch, per case, mean and worst. Writes scores.json, pes_nominal.npz, scores.md, "
+            "report.html and its figures into OUT (atomically)."
+        ),
+    )
+    ben.add_argument("suite", choices=["nss"], help="the benchmark (nss)")
+    ben.add_argument("--version", type=int, choices=[1, 2], default=1, dest="nss_version")
+    ben.add_argument("--revolutions", type=int, default=1000, help="per case (default 1000)")
+    ben.add_argument(
+        "--controller",
+        action="append",
+        default=[],
+        metavar="FILE:NAME",
+        help="also score a design exported by `multirate design` (designs.json/.npz/.mat)",
+    )
+    ben.add_argument("--out", required=True)
+    ben.add_argument("--force", action="store_true")
+    ben.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
+    _scheduler_option(ben)
+    ben.add_argument("--quiet", action="store_true", help="no progress bar")
+    ben.set_defaults(func=_benchmark)
+    swp = sub.add_parser(
+        "sweep",
+        help="score a benchmark controller over a grid of its design parameters",
+        description=(
+            "Every point of the grid (the product of the --grid values) x every plant case "
+            "of the NSS benchmark, as one parallel map (on --scheduler if given). Writes "
+            "sweep.json and sweep.csv (mean and worst scores per point) into OUT."
+        ),
+    )
+    swp.add_argument("suite", choices=["nss"])
+    swp.add_argument("--controller", choices=["pdr", "dob", "pi_lead"], default="pdr")
+    swp.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2,..",
+        help="a design parameter and its values (pdr/dob: regulator_hz, bandwidth_hz; "
+        "pi_lead: crossover_hz, phase_margin_deg)",
+    )
+    swp.add_argument("--version", type=int, choices=[1, 2], default=1, dest="nss_version")
+    swp.add_argument("--revolutions", type=int, default=1000)
+    swp.add_argument("--out", required=True)
+    swp.add_argument("--force", action="store_true")
+    swp.add_argument("--workers", type=int, default=None)
+    _scheduler_option(swp)
+    swp.add_argument("--quiet", action="store_true")
+    swp.set_defaults(func=_sweep)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
     demo.add_argument(
         "--inputs",
@@ -493,7 +726,7 @@ def _run(argv: Sequence[str] | None) -> int:
         parser.print_help()
         return 0
     _validate(parser, args)
-    if args.func in (_reproduce, _design):
+    if args.func in (_reproduce, _design, _benchmark, _sweep):
         return int(args.func(args, parser))
     return int(args.func(args))
 

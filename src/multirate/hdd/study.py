@@ -136,6 +136,9 @@ class ReproduceConfig:
         Processes for the Monte Carlo (default: one per core; 1 runs it in this
         process). The results do not depend on it: every (condition, method) is one
         task with its own seeds.
+    scheduler : str or None
+        A Dask scheduler address (or ``"local"``) to run the Monte Carlo tasks on a
+        cluster instead; the results are the same.
     """
 
     seeks: int = hdd.PAPER_SEEKS
@@ -150,6 +153,7 @@ class ReproduceConfig:
     batch: int = 500
     resonance: dict[str, float] = field(default_factory=lambda: dict(hdd.RESONANCE))
     workers: int | None = None
+    scheduler: str | None = None
 
     def __post_init__(self) -> None:
         unknown = set(self.resonance) - set(hdd.RESONANCE)
@@ -625,7 +629,7 @@ _DESIGNS: dict[str, _Designs] = {}
 
 
 def _designs_of(cfg: ReproduceConfig) -> _Designs:
-    key = repr({**cfg.__dict__, "workers": None})
+    key = repr({**cfg.__dict__, "workers": None, "scheduler": None})
     if key not in _DESIGNS:
         _DESIGNS.clear()
         _DESIGNS[key] = _designs(cfg)
@@ -901,7 +905,8 @@ def seek_table(cfg: ReproduceConfig | None = None) -> dict[str, dict[str, SeekSt
     """
     cfg = cfg if cfg is not None else ReproduceConfig()
     tasks = _seek_tasks(cfg, cfg.seeks, cfg.seed, cfg.resonance)
-    return _tabulate(tasks, map_tasks(_run_seek_task, tasks, workers=cfg.workers))
+    results = map_tasks(_run_seek_task, tasks, workers=cfg.workers, scheduler=cfg.scheduler)
+    return _tabulate(tasks, results)
 
 
 def progress_total(cfg: ReproduceConfig) -> int:
@@ -955,7 +960,12 @@ def reproduce(
         int(i == len(g) - 1) for g in groups for i in range(len(g))
     ]
     results = map_tasks(
-        _run_seek_task, tasks, workers=cfg.workers, progress=progress, weights=weights
+        _run_seek_task,
+        tasks,
+        workers=cfg.workers,
+        progress=progress,
+        weights=weights,
+        scheduler=cfg.scheduler,
     )
     table3 = _tabulate(table_tasks, results[: len(table_tasks)])
     rest = results[len(table_tasks) :]

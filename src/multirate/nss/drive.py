@@ -203,6 +203,7 @@ def _flutter(
     return out
 
 
+@cache
 def disturbance(version: int, frames: int, N: int = 2) -> Disturbance:
     """The benchmark's disturbances for ``frames`` samples from ``t = 0``, from its seeds.
 
@@ -217,6 +218,7 @@ def disturbance(version: int, frames: int, N: int = 2) -> Disturbance:
     Returns
     -------
     Disturbance
+        Read-only arrays (the same record is reused for every case and controller).
     """
     d = parameters(version)["disturbance"]
     F = check_integer("frames", frames, minimum=1)
@@ -236,7 +238,10 @@ def disturbance(version: int, frames: int, N: int = 2) -> Disturbance:
     )
     seq = np.asarray(d["RROSequence"], dtype=float)
     rro = np.asarray(rro) + seq[np.arange(F) % seq.size]
-    return Disturbance(noise, force, flutter + rro, rro)
+    parts = (noise, force, flutter + rro, rro)
+    for a in parts:
+        a.setflags(write=False)  # cached: shared by every case of a process
+    return Disturbance(*parts)
 
 
 class FrameSamples:
@@ -260,6 +265,18 @@ class FrameSamples:
         self.period = float(period)
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
+        """The values at frame instants.
+
+        Parameters
+        ----------
+        t : array_like
+            Instants (s), each a multiple of the period within the record.
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``t``.
+        """
         tt = np.asarray(t, dtype=float)
         k = np.rint(tt / self.period).astype(int)
         if np.any(np.abs(k * self.period - tt) > 1e-9 * self.period) or np.any(

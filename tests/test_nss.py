@@ -1,0 +1,211 @@
+"""The NSS HDD benchmark (issue 15): plants, disturbances, scoring, controllers, sweeps, Dask."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import multirate as mr
+from multirate.analysis.loops import loop_margins
+from multirate.cli import main
+from multirate.nss import drive, study
+
+
+# ------------------------------------------------------------------ plants and timing
+def test_population_sizes_and_ids():
+    v1, v2 = drive.cases(1), drive.cases(2)
+    assert len(v1) == 30 and len(v2) == 54
+    assert v1[0].id == "v1-p01-k+0" and v1[0].nominal
+    assert {c.gain_change for c in v1} == {0.0, 0.1, -0.1}
+    assert len({c.id for c in v2}) == 54
+
+
+def test_timing_is_two_inputs_per_sample():
+    t = drive.timing(1)
+    assert t.period == pytest.approx(60 / 7200 / 220, rel=1e-15)
+    assert t.N == 2
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_plant_is_the_benchmark_formula(version):
+    p = drive.parameters(version)["plant"]
+    case = drive.cases(version)[4]  # mode set 2, loop gain +10 %
+    row, dkp = 1, 0.1
+    f = np.array([50.0, 900.0, 4000.0, 11000.0])
+    s = 2j * np.pi * f
+    want = (
+        sum(
+            g / (s**2 + 2 * z * (2 * np.pi * fn) * s + (2 * np.pi * fn) ** 2)
+            for fn, z, g in zip(
+                p["MechFn_Hz"][row], p["MechZeta"][row], p["MechGain"][row], strict=True
+            )
+        )
+        * p["Kp_track_per_s2A"]
+        * (1 + dkp)
+    )
+    P = case.plant
+    got = np.array([(P.C @ np.linalg.solve(si * np.eye(P.order) - P.A, P.B))[0, 0] for si in s])
+    assert np.allclose(got, want, rtol=1e-10)
+    assert P.delay == 10e-6
+    assert drive.nominal_model(version).order == 2
+
+
+# ------------------------------------------------------------------ disturbances
+def test_disturbances_are_seeded_and_sized_as_described():
+    F = 220 * 50
+    a, b = drive.disturbance(1, F), drive.disturbance(1, F)
+    assert a is b  # cached, and read-only
+    with pytest.raises(ValueError):
+        a.noise[0] = 1.0
+    fresh = drive.disturbance.__wrapped__(1, F)
+    assert np.array_equal(fresh.output, a.output)
+    assert a.force.shape == (F, 2)
+    assert np.std(a.noise) == pytest.approx(0.015, rel=0.03)
+    assert np.std(a.force) == pytest.approx(1e-4 * np.sqrt(2), rel=0.03)
+    # the repeatable part repeats every revolution (120 Hz harmonics: 60 revolutions/s)
+    assert np.allclose(a.rro[:220], a.rro[220:440], atol=1e-12)
+    d = drive.parameters(1)["disturbance"]
+    seq = np.asarray(d["RROSequence"])
+    t = np.arange(220) * drive.timing(1).period
+    sines = a.rro[:220] - seq
+    assert np.max(np.abs(sines)) <= sum(d["AmpRRO_track"]) + 1e-12
+    assert np.abs(np.fft.rfft(sines)[1]) / 110 == pytest.approx(0.15, rel=1e-9)
+    del t
+
+
+def test_frame_samples_refuse_other_instants():
+    sig = drive.FrameSamples([1.0, 2.0, 3.0], 0.5)
+    assert np.array_equal(sig(np.array([0.0, 1.0])), [1.0, 3.0])
+    with pytest.raises(ValueError, match="fine=None"):
+        sig(np.array([0.25]))
+
+
+# ------------------------------------------------------------------ scoring
+def test_score_against_hand_computed_values():
+    """PES = RPE pattern + revolution-alternating offsets: both scores by hand."""
+    T = drive.timing(1).period
+    drop = 264  # 10 ms / 37.88 us
+    assert int(np.ceil(drive.DROP_S / T - 1e-9)) == drop
+    revs = 6
+    r = 0.01 * np.sin(2 * np.pi * np.arange(220) / 220) + 0.004 * (np.arange(220) % 3)
+    a = np.array([0.002, -0.001, 0.003, -0.004, 0.0, 0.001])  # per revolution
+    body = (r[None, :] + a[:, None]).reshape(-1)
+    pes = np.concatenate([np.full(drop, 99.0), body])  # the transient is dropped
+    st = drive.score(pes, 1)
+    rpe = r + a.mean()
+    assert st.rro_pp == pytest.approx(100 * (rpe.max() - rpe.min()), rel=1e-12)
+    var = np.sum((a - a.mean()) ** 2) / (revs - 1)  # the same in every sector
+    assert st.nrro_3sigma == pytest.approx(100 * 3 * np.sqrt(var), rel=1e-12)
+
+
+# ------------------------------------------------------------------ controllers
+def test_notches_sit_on_the_large_modes_aliased():
+    _, f1 = study.notches(1)
+    assert f1 == pytest.approx([4100.0, 8200.0, 12300.0, 26400.0 - 16400.0], rel=1e-3)
+    filt, _ = study.notches(2)
+    assert abs(mr.models.frequency_response_hz(filt, [1.0])[0, 0, 0]) == pytest.approx(1, rel=1e-3)
+
+
+@pytest.mark.parametrize("version", [1, 2])
+@pytest.mark.parametrize("name", study.CONTROLLERS)
+def test_every_controller_is_stable_on_every_case(version, name):
+    fb, timing = study.design_controller(name, version)
+    assert timing.N == (2 if name == "pdr" else 1)
+    bad = [c.id for c in drive.cases(version) if not loop_margins(c.plant, timing, fb).stable]
+    assert bad == []
+
+
+def test_pdr_rejects_its_harmonics_on_the_nominal_model():
+    fb, timing = study.design_controller("pdr", 1)
+    S = mr.analysis.loop_response(drive.nominal_model(1), timing, fb, [120.0, 240.0, 360.0])
+    # zero up to rounding: the internal model's poles are within 0.09 rad of z = 1 at 26 kHz
+    assert np.all(np.abs(S.sensitivity) < 1e-5)
+    off = mr.analysis.loop_response(drive.nominal_model(1), timing, fb, [180.0, 300.0])
+    assert np.all(np.abs(off.sensitivity) > 1e-3)
+
+
+def test_design_controller_refuses_unknown_names_and_parameters():
+    with pytest.raises(ValueError, match="name must be one of"):
+        study.design_controller("pid")
+    with pytest.raises(ValueError, match="takes"):
+        study.design_controller("pdr", 1, crossover_hz=3.0)
+
+
+def test_a_user_controller_is_scored_the_same_way():
+    fb, timing = study.design_controller("pi_lead", 1)
+    a = study.score_controller("mine", fb, timing, revolutions=4, workers=1)
+    assert a.name == "mine" and len(a.cases) == 30
+    assert a.pes_nominal.shape == (
+        2,
+        220,
+    )  # 4 revolutions minus the dropped 10 ms, whole revolutions
+
+
+# ------------------------------------------------------------------ sweeps and Dask
+def test_local_dask_cluster_equals_serial():
+    distributed = pytest.importorskip("distributed")
+    fb, timing = study.design_controller("dob", 1)
+    serial = study.score_controller("dob", fb, timing, revolutions=4, workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
+        with distributed.Client(cluster) as client:
+            done = []
+            remote = study.score_controller(
+                "dob", fb, timing, revolutions=4, scheduler=client, progress=done.append
+            )
+            seek = mr.hdd.study.seek_table(
+                mr.hdd.study.ReproduceConfig(seeks=12, batch=6, scheduler=client.scheduler.address)
+            )
+    assert len(done) == 30
+    for a, b in zip(serial.cases, remote.cases, strict=True):
+        assert (a.case, a.nrpe_3sigma_pct, a.rpe_pp_pct) == (
+            b.case,
+            b.nrpe_3sigma_pct,
+            b.rpe_pp_pct,
+        )
+    assert np.array_equal(serial.pes_nominal, remote.pes_nominal)
+    local = mr.hdd.study.seek_table(mr.hdd.study.ReproduceConfig(seeks=12, batch=6, workers=1))
+    for c in local:
+        for m in local[c]:
+            assert np.array_equal(local[c][m].samples_Ts, seek[c][m].samples_Ts, equal_nan=True)
+
+
+def test_sweep_covers_the_grid_times_the_cases():
+    points = study.sweep("pi_lead", {"crossover_hz": [500.0, 700.0]}, revolutions=4, workers=2)
+    assert [p.params for p in points] == [{"crossover_hz": 500.0}, {"crossover_hz": 700.0}]
+    assert all(p.scores is not None and len(p.scores.cases) == 30 for p in points)
+    one = study.score_controller(
+        "pi_lead", *study.design_controller("pi_lead", 1, crossover_hz=700.0), revolutions=4
+    )
+    assert points[1].scores.summary() == one.summary()
+
+
+# ------------------------------------------------------------------ CLI
+def test_cli_benchmark_writes_the_scores(tmp_path, capsys):
+    out = tmp_path / "nss"
+    assert main(["benchmark", "nss", "--revolutions", "4", "--out", str(out), "--quiet"]) == 0
+    scores = json.loads((out / "scores.json").read_text())
+    assert set(scores) == {"pdr", "dob", "pi_lead"}
+    for entry in scores.values():
+        assert len(entry["cases"]) == 30 and entry["stable_on_every_case"]
+        assert set(entry["mean"]) == {"nrpe_3sigma_pct", "rpe_pp_pct"}
+        worst = max(c["nrpe_3sigma_pct"] for c in entry["cases"].values())
+        assert entry["worst"]["nrpe_3sigma_pct"] == worst
+    pes = np.load(out / "pes_nominal.npz")
+    assert pes["pdr"].shape == (2, 220)
+    page = (out / "report.html").read_text()
+    assert 'src="pes.png"' in page and 'src="sensitivity.png"' in page
+    assert "pdr: NRPE 3-sigma mean" in capsys.readouterr().out
+
+
+def test_cli_sweep_and_its_errors(tmp_path, capsys):
+    out = tmp_path / "sw"
+    argv = ["sweep", "nss", "--controller", "pi_lead", "--grid", "crossover_hz=600,700"]
+    assert main([*argv, "--revolutions", "4", "--out", str(out), "--quiet"]) == 0
+    rows = json.loads((out / "sweep.json").read_text())
+    assert [r["crossover_hz"] for r in rows] == [600.0, 700.0]
+    assert (out / "sweep.csv").read_text().startswith("crossover_hz,")
+    with pytest.raises(SystemExit):
+        main(["sweep", "nss", "--grid", "gain=1", "--out", str(tmp_path / "x")])
+    assert "pdr has the parameters" in capsys.readouterr().err
