@@ -51,7 +51,7 @@ class Fake:
         return _rep(self.settled)
 
     @staticmethod
-    def write_outputs(rep, folder):
+    def write_outputs(rep, folder, command=""):
         for name in FILES:
             (Path(folder) / name).write_text("new")
 
@@ -366,7 +366,7 @@ def reproduce(cfg, *, progress=None):
     return types.SimpleNamespace(table3={c: {m: st for m in ("PTC", "ZPETC", "Conventional")}
                                          for c in "AB"})
 
-def write_outputs(rep, folder):
+def write_outputs(rep, folder, command=""):
     (pathlib.Path(folder) / "report.html").write_text("child")
 
 s.reproduce, r.write_outputs = reproduce, write_outputs

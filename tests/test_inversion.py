@@ -94,8 +94,9 @@ def test_ptc_on_the_resonant_plant_tracks_exactly(kappa, N, M):
 
 
 def test_resonance_aware_ptc_removes_the_residual_vibration():
-    """Designing PTC on the 4th-order model (N = 8, M = 2) instead of the rigid body."""
-    plant = hdd.actual_plant()
+    """Designing PTC on the 4th-order model (N = 8, M = 2) instead of the rigid body, on the
+    lightly damped mode of the stress case (the calibrated default barely rings)."""
+    plant = hdd.actual_plant(zeta=0.05, kappa=-0.3)
     traj = seek_trajectory(6.0, 1700.0)
     timing = hdd.timing(inputs=8, states=2)
     ff = design_ptc(plant, timing).feedforward(traj, 40)

@@ -274,7 +274,7 @@ def test_cli_passes_its_settings(tmp_path, fake):
 
 
 def test_refuses_a_non_empty_folder_unless_forced(tmp_path, capsys, fake, monkeypatch):
-    def write_one(rep, folder):
+    def write_one(rep, folder, command=""):
         (folder / "report.html").write_text("new")
 
     monkeypatch.setattr(report, "write_outputs", write_one)
@@ -334,7 +334,7 @@ def test_nothing_half_written_when_a_step_fails(tmp_path, monkeypatch, fake, fai
         fake.error = RuntimeError("disk full")
     else:
 
-        def boom(rep, folder):
+        def boom(rep, folder, command=""):
             (folder / "table3.json").write_text("{}")
             raise RuntimeError("disk full")
 

@@ -113,6 +113,9 @@ _BOUNDS = {
     "sensitivity_seeks": _Range(
         1, True, 1_000_000, True, "seeks per setting of the resonance-sensitivity table"
     ),
+    "calibration_seeks": _Range(
+        0, True, 1_000_000, True, "seeks per point of the calibration map (0 skips it)"
+    ),
 }
 _EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
 _EXIT_BROKEN_PIPE = 128 + 13  # as if killed by SIGPIPE, what the shell reports for `cat`
@@ -146,7 +149,11 @@ def _validate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None
 def _config(args: argparse.Namespace) -> ReproduceConfig:
     given = (("resonance_hz", args.resonance_hz), ("zeta", args.zeta), ("kappa", args.kappa))
     resonance = {k: v for k, v in given if v is not None}
-    extra = {} if args.sensitivity_seeks is None else {"sensitivity_seeks": args.sensitivity_seeks}
+    extra = {
+        key: getattr(args, key)
+        for key in ("sensitivity_seeks", "calibration_seeks")
+        if getattr(args, key) is not None
+    }
     return ReproduceConfig(
         seeks=args.seeks,
         seed=args.seed,
@@ -249,7 +256,7 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         )
         with bar:
             done.append(reproduce(cfg, progress=bar.update))
-        write_outputs(done[0], partial)
+        write_outputs(done[0], partial, command="multirate " + " ".join(_argv_shown()))
 
     status = _into_folder(args, parser, work)
     if status is not None:
@@ -313,6 +320,13 @@ def _design(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 # 10 ms (264 samples) dropped, then 2 whole revolutions of 220 samples
 _MIN_REVOLUTIONS = 4
+
+
+def _argv_shown() -> list[str]:
+    """The command line as given (for the report)."""
+    import shlex
+
+    return [shlex.quote(a) for a in sys.argv[1:]]
 
 
 def _scheduler_option(p: argparse.ArgumentParser) -> None:
@@ -594,6 +608,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help=f"seeks per setting of the resonance-sensitivity table, {b['sensitivity_seeks']} "
         f"(default {ReproduceConfig.sensitivity_seeks}, at most --seeks)",
+    )
+    rep.add_argument(
+        "--calibration-seeks",
+        type=int,
+        default=None,
+        help=f"seeks per point of the first mode's calibration map, {b['calibration_seeks']} "
+        f"(default {ReproduceConfig.calibration_seeks}, at most --seeks)",
     )
     _scheduler_option(rep)
     rep.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -63,8 +63,13 @@ TOTAL_DELAY = CALC_DELAY + EQUIV_DELAY  #: T_d, s
 INPUT_MULTIPLICITY = 4  #: N
 GAIN = FORCE_CONSTANT * AMPLIFIER_GAIN / (MASS * TRACK_PITCH)  #: K, trk/(V s^2)
 
-#: The project's assumed first resonance: frequency (Hz), damping, residue.
-RESONANCE = {"resonance_hz": 2700.0, "zeta": 0.05, "kappa": -0.3}
+#: The first resonance of the actual plant: frequency (Hz), damping, residue. The paper
+#: gives only "around 2.7 kHz"; damping and residue are calibrated against its evidence
+#: (``multirate reproduce`` maps where its observations hold): the least favourable point
+#: (largest |kappa|, then smallest zeta) of the region where PTC seeks faster than ZPETC in
+#: both conditions, settles 1-trk seeks in about 3 samples and rings by less than a quarter
+#: of the seek band, chosen from a 400-seek map and confirmed with 2000 seeks.
+RESONANCE = {"resonance_hz": 2700.0, "zeta": 0.2, "kappa": -0.7}
 #: Seek-time band: remaining distance and overshoot below 0.4 um, in tracks.
 SEEK_TOLERANCE = 0.4e-6 / TRACK_PITCH
 #: Track following (section 3.3): repeatable runout at the rotation frequency.

@@ -7,17 +7,20 @@ simulates or designs.
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
 
 from . import drive as hdd
-from .study import RESONANT, Reproduction
+from .study import RESONANT, STRESS_RESONANCE, Reproduction
 
-__all__ = ["figure8", "figure9", "figure11"]
+__all__ = ["MODEL_NAMES", "figure8", "figure9", "figure11", "figure_calibration"]
 
 _COLORS = {"PTC": "C0", "ZPETC": "C3", RESONANT: "C2"}
 _KIND_COLORS = {"N=2": "C0", "N=4": "C2", "single-rate": "C3"}
+#: The following-mode disturbance models, named apart from the seek conditions A and B.
+MODEL_NAMES = {"A": "model (i) step + 120 Hz", "B": "model (ii) step only"}
 _COMMAND_STYLES = {
     "PTC (samples)": ("C0", "-"),
     "PTC (evaluation instants)": ("C0", ":"),
@@ -34,8 +37,18 @@ def _plt() -> Any:
     return plt
 
 
-def figure8(rep: Reproduction) -> Any:
-    """Fig. 8: the condition-A seek (1 trk) on the actual plant, PTC vs ZPETC.
+def _mode_text(rep: Reproduction) -> str:
+    r = rep.config.resonance
+    if r["kappa"] == 0:
+        return "actual plant without the first mode (kappa = 0)"
+    return (
+        f"actual plant: first mode {r['resonance_hz'] / 1e3:g} kHz, zeta {r['zeta']:g}, "
+        f"kappa {r['kappa']:g}"
+    )
+
+
+def figure8(rep: Reproduction, condition: str = "A") -> Any:
+    """Fig. 8: a seek on the actual plant, PTC vs ZPETC (condition A; B beside it).
 
     (a) position, (b) tracking error (continuous, with the samples marked), (c) control
     input, (d) distribution of the continuous seek time over the Monte Carlo (in place of
@@ -45,6 +58,8 @@ def figure8(rep: Reproduction) -> Any:
     ----------
     rep : Reproduction
         The computed study.
+    condition : {"A", "B"}, optional
+        The seek condition (Table 2).
 
     Returns
     -------
@@ -52,11 +67,12 @@ def figure8(rep: Reproduction) -> Any:
     """
     plt = _plt()
     T = hdd.SAMPLING_PERIOD
-    cond = hdd.CONDITIONS["A"]
+    cond = hdd.CONDITIONS[condition]
     traj = cond.trajectory()
     fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
-    tmax = 12 * T
-    for method, sim in rep.example.items():
+    tmax = (12 if condition == "A" else 22) * T
+    example = rep.example if condition == "A" else rep.example_b
+    for method, sim in example.items():
         c = _COLORS[method]
         keep = sim.t_fine <= tmax
         ax[0, 0].plot(sim.t_fine[keep] * 1e3, sim.y_fine[keep], color=c, label=method)
@@ -81,12 +97,12 @@ def figure8(rep: Reproduction) -> Any:
     for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    methods = [m for m in ("PTC", "ZPETC", RESONANT) if m in rep.table3["A"]]
-    every = np.concatenate([rep.table3["A"][m].fine_samples_Ts for m in methods])
+    methods = [m for m in ("PTC", "ZPETC", RESONANT) if m in rep.table3[condition]]
+    every = np.concatenate([rep.table3[condition][m].fine_samples_Ts for m in methods])
     every = every[np.isfinite(every)]
     bins = np.linspace(every.min() - 0.05, every.max() + 0.05, 40) if every.size else 10
     for method in methods:
-        st = rep.table3["A"][method]
+        st = rep.table3[condition][method]
         v = st.fine_samples_Ts[np.isfinite(st.fine_samples_Ts)]
         ax[1, 1].hist(
             v,
@@ -101,9 +117,9 @@ def figure8(rep: Reproduction) -> Any:
         ylabel="seeks",
     )
     ax[1, 1].legend(fontsize=7)
+    name = "Fig. 8" if condition == "A" else "Fig. 8, condition B"
     fig.suptitle(
-        f"Fig. 8: {cond.amplitude:g}-track seek, condition A (actual plant with "
-        f"{rep.config.resonance['resonance_hz'] / 1e3:g} kHz resonance)"
+        f"{name}: {cond.amplitude:g}-track seek, condition {condition} ({_mode_text(rep)})"
     )
     fig.tight_layout()
     return fig
@@ -123,19 +139,29 @@ def figure9(rep: Reproduction) -> Any:
     """
     plt = _plt()
     f = rep.command.freq_hz
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8.5), sharex=True)
     for curve in rep.command.curves:
         c, ls = _COMMAND_STYLES[curve.name]
         g = curve.response
         ax[0].plot(f, 20 * np.log10(np.abs(g)), color=c, ls=ls, label=curve.name)
         ax[1].plot(f, np.degrees(np.angle(g)), color=c, ls=ls, label=curve.name)
-    ax[0].set(ylabel="gain [dB]", title="Fig. 9: frequency responses y[z]/y*[z] (with preview)")
-    ax[1].set(ylabel="phase [deg]", xlabel="frequency [Hz]")
+        if curve.name.startswith("PTC"):
+            ax[2].plot(f, np.abs(g) - 1.0, color=c, ls=ls, label=curve.name)
+    ax[0].set(ylabel="gain [dB]", title="(a) gain of y[z]/y*[z] (with preview)")
+    ax[1].set(ylabel="phase [deg]", title="(b) phase")
+    ax[2].set(
+        ylabel="|y/y*| - 1",
+        xlabel="frequency [Hz]",
+        title="(c) PTC's gain deviation from 1, magnified (at the samples: the delay puts "
+        "them between evaluation instants)",
+    )
+    ax[2].ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
     ax[0].set_ylim(-6, 1)
     ax[1].set_ylim(-10, 10)
     for a in ax:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
+    fig.suptitle("Fig. 9: command response (nominal plant)")
     fig.tight_layout()
     return fig
 
@@ -158,16 +184,19 @@ def figure11(rep: Reproduction) -> Any:
     fig = plt.figure(figsize=(12, 9))
     gs = fig.add_gridspec(3, 2)
     aS, aT = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])
+    widths = {"N=2": 3.2, "N=4": 1.9, "single-rate": 0.9}  # nested: coinciding curves stay visible
     for case in rep.following:
         lr = case.loop
-        ls = "-" if case.model == "A" else "--"
-        lab = f"model ({case.model}) {case.kind}"
+        ls = "-" if case.model == "A" else ":"
+        lw = widths[case.kind]
+        lab = f"{MODEL_NAMES[case.model]}, {case.kind}"
         for axis, values in ((aS, lr.sensitivity), (aT, lr.complementary)):
             axis.semilogx(
                 lr.freq_hz,
                 20 * np.log10(np.maximum(np.abs(values), 1e-12)),
                 color=_KIND_COLORS[case.kind],
                 ls=ls,
+                lw=lw,
                 label=lab,
             )
     aS.set(
@@ -177,14 +206,19 @@ def figure11(rep: Reproduction) -> Any:
         ylim=(-100, 15),
     )
     aT.set(
-        title="(a) complementary sensitivity T[z]",
+        title="(b) complementary sensitivity T[z]",
         xlabel="frequency [Hz]",
         ylabel="gain [dB]",
         ylim=(-40, 15),
     )
+    spread = _kind_spread(rep)
     for a in (aS, aT):
         a.grid(alpha=0.3, which="both")
-        a.legend(fontsize=7)
+        a.legend(
+            fontsize=7,
+            title=f"the three controllers of a model differ by at most {spread:.1f} dB",
+            title_fontsize=7,
+        )
     transients = [(c, c.transient) for c in rep.following if c.transient is not None]
     aB = fig.add_subplot(gs[1, :])
     for case, sim in transients:
@@ -193,43 +227,129 @@ def figure11(rep: Reproduction) -> Any:
             -sim.pe_fine,
             color=_KIND_COLORS[case.kind],
             lw=0.8,
-            label=f"model ({case.model}) {case.kind}",
+            label=f"{MODEL_NAMES[case.model]}, {case.kind}",
         )
     aB.set(
-        title=f"(b) position error, {hdd.RRO_HZ:g} Hz runout of {hdd.RRO_AMPLITUDE:g} trk "
+        title=f"(c) position error, {hdd.RRO_HZ:g} Hz runout of {hdd.RRO_AMPLITUDE:g} trk "
         "from t = 0 (nominal plant)",
         xlabel="time [ms]",
         ylabel="error [trk]",
+        xlim=(0, 25),
     )
     aB.grid(alpha=0.3)
-    aB.legend(fontsize=8)
+    peaks = [float(np.max(np.abs(sim.pe_fine))) for _, sim in transients]
+    gap = (
+        max(
+            float(np.max(np.abs(a.pe_fine - b.pe_fine)))
+            for (_, a), (_, b) in itertools.pairwise(transients)
+        )
+        if len(transients) > 1
+        else 0.0
+    )
+    aB.legend(
+        fontsize=8,
+        title=f"coincide here: largest difference {gap:.1e} trk of a {max(peaks):.2f} trk peak",
+        title_fontsize=7,
+    )
     aC = fig.add_subplot(gs[2, :])
-    nm = hdd.TRACK_PITCH * 1e9
     for case, sim in transients:
         t0 = sim.t[-6]
         keep = sim.t_fine >= t0
         color = _KIND_COLORS[case.kind]
         aC.plot(
             (sim.t_fine[keep] - t0) / T,
-            -sim.pe_fine[keep] * nm,
+            -sim.pe_fine[keep],
             color=color,
-            label=f"model ({case.model}) {case.kind}",
+            label=f"{MODEL_NAMES[case.model]}, {case.kind}",
         )
         ks = sim.t >= t0
-        aC.plot((sim.t[ks] - t0) / T, -sim.pe[ks] * nm, "o", color=color, ms=4)
+        aC.plot((sim.t[ks] - t0) / T, -sim.pe[ks], "o", color=color, ms=4)
     # the evaluation instants of every multirate controller (N = 4: M = 2; N = 2: M = 1)
     nus = sorted({float(nu) for c in rep.following if c.inputs > 1 for nu in c.timing.nu})
     for k in range(6):
         for nu in nus:
             aC.axvline(k + (tau / T + nu) % 1.0, color="0.85", lw=0.6, zorder=0)
     aC.set(
-        title="(c) steady state: dots = samples, grey lines = evaluation instants "
+        title="(d) steady state: dots = samples, grey lines = evaluation instants "
         "t_i + tau + nu_k T_s (N = 4: all; N = 2: every other)",
         xlabel="time [T_s]",
-        ylabel="error [nm]",
+        ylabel="error [trk]",
     )
+    aC.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
     aC.grid(alpha=0.3)
     aC.legend(fontsize=8)
     fig.suptitle("Fig. 11: following mode, perfect disturbance rejection vs single-rate DOB")
+    fig.tight_layout()
+    return fig
+
+
+def _kind_spread(rep: Reproduction) -> float:
+    """Largest dB difference of |S| and |T| among the controllers of one disturbance model."""
+    worst = 0.0
+    for model in ("A", "B"):
+        cases = [c for c in rep.following if c.model == model]
+        for field in ("sensitivity", "complementary"):
+            db = np.array(
+                [20 * np.log10(np.maximum(np.abs(getattr(c.loop, field)), 1e-12)) for c in cases]
+            )
+            keep = np.all(db > -100, axis=0)
+            if db.shape[0] > 1 and np.any(keep):
+                worst = max(worst, float(np.max(db[:, keep].max(axis=0) - db[:, keep].min(axis=0))))
+    return worst
+
+
+def figure_calibration(rep: Reproduction) -> Any:
+    """The calibration map of the first mode: where each of the paper's observations holds.
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The computed study (with its ``calibration``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    c = rep.calibration
+    assert c is not None
+    maps = (
+        ("(a) PTC faster than ZPETC in A and B", c.ptc_faster),
+        ("(b) PTC's 1-trk seek in about 3 samples", c.three_samples),
+        ("(c) ringing below 1/4 of the seek band", c.quiet),
+        ("(d) all three: consistent with the paper", c.consistent),
+    )
+    fig, axes = plt.subplots(1, 4, figsize=(15, 4.4), sharey=True)
+    zi, ki = np.arange(c.zeta.size), np.arange(c.kappa.size)
+    res = rep.config.resonance
+    marks = (
+        ("default", res, "*", "k"),
+        ("stress case", STRESS_RESONANCE, "X", "C3"),
+    )
+    for ax, (title, ok) in zip(axes, maps, strict=True):
+        ax.imshow(
+            ok.astype(float),
+            cmap="RdYlGn",
+            vmin=-0.3,
+            vmax=1.3,
+            origin="lower",
+            aspect="auto",
+            extent=(-0.5, c.zeta.size - 0.5, -0.5, c.kappa.size - 0.5),
+        )
+        ax.set_xticks(zi, [f"{z:g}" for z in c.zeta], fontsize=7)
+        ax.set_yticks(ki, [f"{k:g}" for k in c.kappa], fontsize=7)
+        ax.set(title=title, xlabel="zeta")
+        for label, r, marker, color in marks:
+            if r["zeta"] in c.zeta and r["kappa"] in c.kappa:
+                x = int(np.flatnonzero(c.zeta == r["zeta"])[0])
+                y = int(np.flatnonzero(c.kappa == r["kappa"])[0])
+                ax.plot(x, y, marker, color=color, ms=11, mec="w", label=label)
+        ax.title.set_fontsize(9)
+    axes[0].set_ylabel("kappa (residue relative to the rigid body)")
+    axes[-1].legend(fontsize=7, loc="upper left")
+    fig.suptitle(
+        f"Calibration of the {res['resonance_hz'] / 1e3:g} kHz mode: green = holds, red = does "
+        f"not ({c.seeks} seeks per method, condition and point)"
+    )
     fig.tight_layout()
     return fig

@@ -13,6 +13,7 @@ folder the user asked for is never left half-written.
 from __future__ import annotations
 
 import csv
+import datetime
 import html
 import json
 import platform
@@ -23,7 +24,17 @@ import numpy as np
 
 from .._version import __version__
 from . import drive as hdd
-from .study import RESONANT, RING_FROM_TS, Comparison, Reproduction, SeekStats
+from .plotting import MODEL_NAMES
+from .study import (
+    RESONANT,
+    RING_FROM_TS,
+    RINGING_FRACTION,
+    STRESS_RESONANCE,
+    THREE_SAMPLES_TS,
+    Comparison,
+    Reproduction,
+    SeekStats,
+)
 
 __all__ = ["OUTPUT_FILES", "table3_dict", "write_outputs"]
 
@@ -32,10 +43,17 @@ OUTPUT_FILES = (
     "table3.csv",
     "table3.md",
     "fig8.png",
+    "fig8b.png",
     "fig9.png",
     "fig11.png",
+    "fig_calibration.png",
     "results.json",
     "report.html",
+)
+#: The paper, cited in full in every report.
+CITATION = (
+    'H. Fujimoto and Y. Hori, "High-performance servo systems based on multirate sampling '
+    'control", Control Engineering Practice, vol. 10, no. 7, pp. 773-781, 2002'
 )
 
 _PAPER_METHODS = ("PTC", "ZPETC", "Conventional")
@@ -91,39 +109,77 @@ def _resonant_model(rep: Reproduction) -> str:
     return f"{_resonant_order(rep)} model (N = {L.N}, M = {L.M})"
 
 
-def _rows(rep: Reproduction) -> list[list[str]]:
-    t3 = table3_dict(rep)
+def _rows(
+    rep: Reproduction, table: dict[str, dict[str, SeekStats]] | None = None
+) -> list[list[str]]:
+    t3 = rep.table3 if table is None else table
     rows = []
     for cond in hdd.CONDITIONS:
         for method in _TABLE_METHODS:
-            d = t3[cond][method]
+            if method not in t3[cond]:
+                continue
+            st = t3[cond][method]
+            paper = hdd.PAPER_TABLE3[cond].get(method)
             rows.append(
                 [
                     cond,
-                    method,
-                    f"{d['mean_ms']:.4f}",
-                    f"{d['mean_Ts']:.2f}",
-                    f"{d['std_Ts']:.2f}",
-                    f"{d['fine_mean_ms']:.4f}",
-                    f"{d['fine_mean_Ts']:.2f}",
-                    f"{d['paper_ms']:.4g}" if "paper_ms" in d else "-",
-                    f"{d['paper_Ts']:.3g}" if "paper_Ts" in d else "-",
+                    method + ("*" if method == "Conventional" else ""),
+                    f"{st.mean_Ts:.2f}",
+                    f"{st.std_Ts:.2f}",
+                    f"{st.fine_mean_Ts:.2f}",
+                    f"{st.command_mean_Ts:.2f}",
+                    f"{st.command_fine_mean_Ts:.2f}",
+                    f"{st.mean_ms:.4f}",
+                    _settled(st.settled),
+                    f"{paper[1]:.3g}" if paper else "-",
+                    f"{paper[0]:.4g}" if paper else "-",
                 ]
             )
     return rows
 
 
+def _settled(fraction: float) -> str:
+    """The settled fraction without rounding a single unsettled seek up to 100 %."""
+    text = f"{fraction:.1%}"
+    if fraction < 1 and text == "100.0%":
+        return ">99.9%"
+    return text
+
+
 _HEADER = [
     "condition",
     "method",
-    "mean [ms]",
-    "mean [T_s]",
+    "mean from y* start [T_s]",
     "std [T_s]",
-    "continuous mean [ms]",
-    "continuous mean [T_s]",
-    "paper [ms]",
+    "continuous from y* start [T_s]",
+    "mean from seek command [T_s]",
+    "continuous from seek command [T_s]",
+    "mean from y* start [ms]",
+    "settled",
     "paper [T_s]",
+    "paper [ms]",
 ]
+
+_TABLE_LEGEND = """Conditions (Table 2 of the paper): A = 1-track seek, reference-model cutoff
+2.8 kHz; B = 6-track seek, cutoff 1.7 kHz. Seek time: until the remaining distance stays within
+0.4 um ({band:.4f} trk). "From y* start" counts from t = 0, the start of the trajectory;
+"from seek command" counts from each method's first nonzero input (PTC: {lead_p:g} T_s
+before t = 0, for the delay; ZPETC: {lead_z:g} T_s, its preview; the settling control: 0),
+what a drive measures: the comparison of PTC and ZPETC uses it. "Mean" is on the sampled
+output (what the drive sees, as in the experiment), "continuous" on the exact fine-grid
+response. "Settled" is the fraction of the Monte Carlo seeks that settled within the
+simulated window (means are over those). * Conventional: this project's approximation of the
+paper's mode-switching settling control (same feedback, initial value compensation).
+"PTC, resonance model" is beyond the paper (PTC designed on the resonant model).
+"""
+
+
+def _legend(rep: Reproduction) -> str:
+    return _TABLE_LEGEND.format(
+        band=hdd.SEEK_TOLERANCE,
+        lead_p=rep.table3["A"]["PTC"].command_lead_Ts,
+        lead_z=rep.table3["A"]["ZPETC"].command_lead_Ts,
+    )
 
 
 def _markdown_table(header: list[str], rows: list[list[str]]) -> str:
@@ -186,6 +242,27 @@ def _results(rep: Reproduction) -> dict[str, Any]:
                     "gain_margin_db": rep.pi_lead.gain_margin_db,
                 },
                 "table3": table3_dict(rep),
+                "stress_case": None
+                if rep.stress is None
+                else {
+                    "resonance": {**cfg.resonance, **STRESS_RESONANCE},
+                    "table3": {
+                        c: {m: st.as_dict() for m, st in row.items()}
+                        for c, row in rep.stress.items()
+                    },
+                },
+                "calibration": None
+                if rep.calibration is None
+                else {
+                    "kappa": rep.calibration.kappa.tolist(),
+                    "zeta": rep.calibration.zeta.tolist(),
+                    "seeks_per_point": rep.calibration.seeks,
+                    "ptc_faster": rep.calibration.ptc_faster.tolist(),
+                    "three_samples": rep.calibration.three_samples.tolist(),
+                    "quiet": rep.calibration.quiet.tolist(),
+                    "consistent": rep.calibration.consistent.tolist(),
+                    "least_favourable_consistent": rep.calibration.least_favourable(),
+                },
                 "noise_free_seek_Ts": {
                     cond: {
                         m: {"sampled_Ts": s.sampled_Ts, "fine_Ts": s.fine_Ts}
@@ -313,7 +390,8 @@ is essentially that of the trajectory itself
 <li><b>Conventional settling control</b> (approximation): {A["Conventional"].mean_Ts:.2f} T_s
 for A and {B["Conventional"].mean_Ts:.2f} T_s for B at the samples; paper
 {_paper_Ts("A", "Conventional"):.3g} and {_paper_Ts("B", "Conventional"):.3g} T_s.</li>
-<li><b>Following mode:</b> with model (A) the multirate controllers leave
+<li><b>Following mode:</b> with disturbance model (i) (step + 120 Hz) the multirate
+controllers leave
 {_fmt(a2.evaluation_error)} (N = {a2.inputs}) and {_fmt(a4.evaluation_error)} (N = {a4.inputs})
 trk of steady-state error at their evaluation instants for {hdd.RRO_AMPLITUDE:g} trk of
 {hdd.RRO_HZ:g} Hz runout, and at most {_fmt(a2.max_error)} / {_fmt(a4.max_error)} trk anywhere
@@ -331,22 +409,89 @@ def _table3_section(rep: Reproduction) -> str:
             f"{nf[cond][m].sampled_Ts:.0f} / {nf[cond][m].fine_Ts:.2f}" for m in ("PTC", "ZPETC")
         )
 
-    band_um = hdd.SEEK_TOLERANCE * hdd.TRACK_PITCH * 1e6
     return f"""<h2>Table 3: average seek time</h2>
-<p>Seek time, as defined in the project's conventions ({_CONVENTIONS_DOC} in the repository):
-from the start of the seek until the remaining distance is below {band_um:g} um
-({hdd.SEEK_TOLERANCE:.4f} trk) and stays there. "Mean" is measured on the sampled output (what the
-drive sees, as in the experiment); "continuous" on the exact fine-grid response
-({cfg.points_per_frame} points per sample period).</p>
 {_html_table(_HEADER, _rows(rep))}
-<p>Noise-free seek on the nominal-parameter actual plant, sampled / continuous [T_s]:
-A: PTC {noise_free("A")}; B: PTC {noise_free("B")}.
-"Conventional" is an approximation of the paper's mode-switching settling control
+<p class="note">{html.escape(_legend(rep))} The fine grid has {cfg.points_per_frame} points per
+sample period; the seek-time convention is stated in the project's conventions
+({_CONVENTIONS_DOC} in the repository). Also in <a href="table3.md">table3.md</a>,
+<a href="table3.csv">table3.csv</a> and <a href="table3.json">table3.json</a>.</p>
+<p>Noise-free seek on the nominal-parameter actual plant, sampled / continuous, from y* start
+[T_s]: A: PTC {noise_free("A")}; B: PTC {noise_free("B")}.
+The conventional control approximates the paper's mode-switching settling control
 (Yamaguchi, Numasato &amp; Hirai, 1998): the same feedback from the start of the seek, with no
 feedforward, and initial value compensation that cancels its
 {len(rep.findings.cancelled_pole_magnitudes)} slowest closed-loop modes (poles of magnitude
 {poles}); the original also has a seeking-mode controller and an optimized switching point, which
 matter most for short seeks (see <code>multirate.designs.settling</code>).</p>"""
+
+
+def _calibration_section(rep: Reproduction) -> str:
+    c, res = rep.calibration, rep.config.resonance
+    band = hdd.SEEK_TOLERANCE
+    stress_rows = ""
+    if rep.stress is not None:
+        header = [
+            "condition",
+            "method",
+            "from seek command [T_s]",
+            "continuous from seek command [T_s]",
+            "settled",
+            "calibrated default, continuous [T_s]",
+            "paper [T_s]",
+        ]
+        rows = []
+        for cond in hdd.CONDITIONS:
+            for m in _PAPER_METHODS:
+                st, de = rep.stress[cond][m], rep.table3[cond][m]
+                rows.append(
+                    [
+                        cond,
+                        m + ("*" if m == "Conventional" else ""),
+                        f"{st.command_mean_Ts:.2f}",
+                        f"{st.command_fine_mean_Ts:.2f}",
+                        _settled(st.settled),
+                        f"{de.command_fine_mean_Ts:.2f}",
+                        f"{_paper_Ts(cond, m):.3g}",
+                    ]
+                )
+        s = STRESS_RESONANCE
+        stress_rows = f"""<h3>Stress case: the mode assumed before (kappa = {s["kappa"]:g},
+zeta = {s["zeta"]:g})</h3>
+<p>The same Monte Carlo ({rep.config.seeks} seeks) with the earlier assumption, a lightly damped
+mode; on the continuous response from the seek command, condition B:
+{_faster(_stress_b(rep))}.</p>
+{_html_table(header, rows)}"""
+    if c is None:
+        return (
+            "<h2>Calibration of the first mode</h2><p>Not computed in this run.</p>" + stress_rows
+        )
+    found = c.least_favourable()
+    here = (
+        f"this run's map puts the least favourable consistent point at kappa = {found[0]:g}, "
+        f"zeta = {found[1]:g}"
+        if found
+        else "no grid point of this run's map is consistent with all three"
+    )
+    fd = rep.findings
+    verdict = " and ".join(f"{cond}: {_faster(fd.continuous[cond])}" for cond in hdd.CONDITIONS)
+    return f"""<h2>Calibration of the first mode</h2>
+<p>The paper gives the first mechanical resonance only as "around
+{hdd.PAPER_RESONANCE_HZ / 1e3:g} kHz"; its damping and residue shape the end of every seek. They
+are calibrated openly against three of the paper's observations, over kappa from -1 to 0 and
+zeta from 0.01 to 0.2, each point a Monte Carlo of {c.seeks} seeks per method and condition:
+(a) PTC seeks faster than ZPETC in both conditions (continuous response, from the seek command;
+on the samples 1-trk seeks tie at whole samples); (b) PTC settles 1-trk seeks "in about 3
+samples" (mean sampled seek time from y* start at most {THREE_SAMPLES_TS:g} T_s, the paper: 3.17);
+(c) "almost zero tracking error": after {RING_FROM_TS:g} T_s the noise-free PTC seek rings by less
+than {RINGING_FRACTION:.0%} of the {band:.3f} trk band.</p>
+<img src="fig_calibration.png" alt="calibration map">
+<p>The default is the <b>least favourable</b> point of the consistent region: the largest
+|kappa|, then the smallest zeta, chosen from a map of 400 seeks per point and confirmed by the
+full Monte Carlo: kappa = {res["kappa"]:g}, zeta = {res["zeta"]:g} at
+{res["resonance_hz"]:g} Hz (the star); {here} (with {c.seeks} seeks a point near the boundary can
+flip). With the default the full Monte Carlo gives {verdict}. The earlier assumption (the cross)
+is kept as a stress case.</p>
+{stress_rows}"""
 
 
 def _fig8_section(rep: Reproduction) -> str:
@@ -361,6 +506,25 @@ ZPETC, and both ring at the assumed resonance afterwards. Panel (d) replaces the
 the simulated distribution of the continuous seek time.</p>"""
 
 
+def _stress_b(rep: Reproduction) -> Comparison:
+    assert rep.stress is not None
+    b = rep.stress["B"]
+    return Comparison.of(b["PTC"].command_fine_mean_Ts, b["ZPETC"].command_fine_mean_Ts)
+
+
+def _fig8b_section(rep: Reproduction) -> str:
+    return f"""<h2>Condition B: {hdd.CONDITIONS["B"].amplitude:g}-track seek</h2>
+<img src="fig8b.png" alt="Fig. 8, condition B">
+<p>The paper shows condition A only; the same panels for the 6-track seek of condition B, where
+the ringing after the seek decides the seek time.</p>"""
+
+
+def _files_section(rep: Reproduction) -> str:
+    skip = {"report.html"} | ({"fig_calibration.png"} if rep.calibration is None else set())
+    items = "".join(f'<li><a href="{f}">{f}</a></li>' for f in OUTPUT_FILES if f not in skip)
+    return f"<h2>Files of this run</h2><ul>{items}</ul>"
+
+
 def _fig9_section(rep: Reproduction) -> str:
     cmd = rep.command
     return f"""<h2>Fig. 9: command response</h2>
@@ -370,7 +534,8 @@ gain stays within {_fmt(cmd.ptc_samples.max_gain_deviation)} of 1 at the samples
 (phase below {cmd.ptc_samples.max_abs_phase_deg:.2f} deg) and is 1 to
 {_fmt(cmd.ptc_evaluation.max_gain_deviation)} at the evaluation instants;
 ZPETC's falls to {cmd.zpetc.gain_at_nyquist:.3f} at the Nyquist frequency with
-{cmd.zpetc.max_abs_phase_deg:.1e} deg of phase.</p>"""
+{cmd.zpetc.max_abs_phase_deg:.1e} deg of phase. Panel (c) magnifies PTC's deviation from 1, too
+small to see in panel (a); the two PTC curves of (a) and (b) coincide within it.</p>"""
 
 
 _FOLLOWING_HEADER = [
@@ -388,7 +553,7 @@ _FOLLOWING_HEADER = [
 def _fig11_section(rep: Reproduction) -> str:
     rows = [
         [
-            case.label,
+            f"{MODEL_NAMES[case.model]}, {case.kind}",
             _fmt(case.evaluation_error),
             _fmt(case.sampled_error),
             _fmt(case.max_error),
@@ -401,9 +566,12 @@ def _fig11_section(rep: Reproduction) -> str:
     ]
     return f"""<h2>Fig. 11: following mode</h2>
 <img src="fig11.png" alt="Fig. 11">
-<p>Paper: the controllers contain the internal model of (37); the errors of the (A) controllers
-vanish at the sampling points in steady state, the multirate ones at every 2 T_s / N, and their
-inter-sample errors are much smaller than the single-rate one's. Here, for
+<p>Paper: the controllers contain the internal model of (37); the errors of the controllers with
+model (i) (the paper's (A): step + 120 Hz) vanish at the sampling points in steady state, the
+multirate ones at every 2 T_s / N, and their inter-sample errors are much smaller than the
+single-rate one's. Model (ii) (the paper's (B)) is a step only: it cannot reject the 120 Hz runout,
+and its controllers serve as the comparison. (The models are numbered (i)/(ii) here to keep them
+apart from the seek conditions A and B.) Here, for
 {hdd.RRO_AMPLITUDE:g} trk of {hdd.RRO_HZ:g} Hz runout on the nominal plant (steady state, exact
 phasor solution):</p>
 {_html_table(_FOLLOWING_HEADER, rows)}
@@ -445,10 +613,18 @@ def _differences_section(rep: Reproduction) -> str:
             f"{_faster(fd.no_resonance['A'])} in condition A and "
             f"{_faster(fd.no_resonance['B'])} in condition B."
         )
-    quantized = " and ".join(
-        f"{_pct(q.fraction)} of the {q.method} seeks take {q.samples} samples"
-        for q in fd.quantization
-    )
+
+    def share(q: Any) -> str:
+        st = A[q.method].samples_Ts
+        settled = int(np.sum(np.isfinite(st)))
+        count = round(q.fraction * settled)
+        rest = settled - count
+        tail = (
+            f"all {settled} settled seeks" if rest == 0 else f"{count} of {settled} ({rest} more)"
+        )
+        return f"{tail} of the {q.method} seeks take {q.samples} samples"
+
+    quantized = " and ".join(share(q) for q in fd.quantization)
     zeros = ", ".join(f"{z:.2f}" for z in fd.zpetc_zeros_kept) or "none"
     fb = rep.pi_lead
     return f"""<h2>Where and why the simulation differs from the paper</h2>
@@ -459,7 +635,7 @@ resonance frequency ({cfg.variation.resonance_hz:.0%}) and damping ({cfg.variati
 with {cfg.noise:g} trk of measurement noise. Unmodelled effects of the real drive (higher modes,
 the notch filter's exact phase, current-loop dynamics, quantization, the seek controller's
 details) are absent.</li>
-<li><b>The assumed resonance shapes the end of the seek.</b> Both feedforwards are designed on the
+<li><b>The first mode shapes the end of the seek.</b> Both feedforwards are designed on the
 rigid-body model and excite the assumed {cfg.resonance["resonance_hz"]:g} Hz mode; after the
 {hdd.CONDITIONS["A"].amplitude:g}-trk seek (t &gt; {RING_FROM_TS:g} T_s) the error still rings
 with a peak of {fd.ringing["PTC"]:.3f} trk with PTC and {fd.ringing["ZPETC"]:.3f} trk with ZPETC,
@@ -469,10 +645,13 @@ sample is close to a threshold. {no_res}</li>
 {_paper_Ts("A", "PTC"):.3g} T_s mix seeks of different whole numbers of samples. Here for
 condition A {quantized}; on the samples {_faster(fd.sampled["A"])}, on the continuous response
 {_faster(fd.continuous["A"])}.</li>
-<li><b>Seek start.</b> The seek time counts from t = 0, the start of y* ({_CONVENTIONS_DOC}).
-ZPETC's zero-phase output moves before that: in the noise-free condition-A seek it has covered
-{_pct(fd.early_motion["ZPETC"])} of the distance at t = 0 (PTC {_pct(fd.early_motion["PTC"])}),
-which is part of why it can enter the band as early as y* or earlier.</li>
+<li><b>Seek start.</b> Table 3 gives the seek time from t = 0, the start of y*, and from each
+method's seek command, its first nonzero input; the comparison uses the seek command, which is
+what a drive measures and does not favour the method with more preview. ZPETC's zero-phase
+output moves before t = 0: in the noise-free condition-A seek it has covered
+{_pct(fd.early_motion["ZPETC"])} of the distance at t = 0 (PTC {_pct(fd.early_motion["PTC"])}).
+Counted from t = 0 on the samples, {_faster(fd.sampled_from_trajectory["A"])} in condition A and
+{_faster(fd.sampled_from_trajectory["B"])} in condition B.</li>
 <li><b>ZPETC.</b> It is designed on the exact delayed model (the delay's zero at {zeros} is kept
 uncancelled), which the simulated plant matches apart from the resonance:
 {A["ZPETC"].mean_Ts:.2f} T_s for condition A against {_paper_Ts("A", "ZPETC"):.3g} T_s in the
@@ -502,27 +681,33 @@ _CSS = (
 )
 
 
-def _report_html(rep: Reproduction) -> str:
+def _report_html(rep: Reproduction, command: str = "multirate reproduce") -> str:
     cfg = rep.config
     sections = (
         _summary,
         _table3_section,
+        _calibration_section,
         _fig8_section,
+        _fig8b_section,
         _fig9_section,
         _fig11_section,
         _sensitivity_section,
         _differences_section,
         _settings_section,
+        _files_section,
     )
     body = "\n\n".join(section(rep) for section in sections)
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>multirate: reproduction of Fujimoto &amp; Hori (2002), section 3</title>
 <style>{_CSS}</style></head><body>
 <h1>Reproduction of the HDD study (Fujimoto &amp; Hori, 2002, section 3)</h1>
-<p>multirate {html.escape(__version__)}, Python {html.escape(platform.python_version())}.
-{cfg.seeks} Monte Carlo seeks per method and condition, seed {cfg.seed}. All numbers on this
-page are computed by this run; the paper's are quoted beside them.</p>
+<p>Reproducing section 3 of {html.escape(CITATION)}.</p>
+<p>Written by <code>{html.escape(command)}</code> with multirate {html.escape(__version__)},
+Python {html.escape(platform.python_version())}, on {now}. {cfg.seeks} Monte Carlo seeks per
+method and condition, seed {cfg.seed}. All numbers on this page are computed by this run; the
+paper's are quoted beside them.</p>
 
 {body}
 </body></html>
@@ -530,7 +715,9 @@ page are computed by this run; the paper's are quoted beside them.</p>
 
 
 # ---------------------------------------------------------------------- files
-def write_outputs(rep: Reproduction, folder: str | Path) -> list[Path]:
+def write_outputs(
+    rep: Reproduction, folder: str | Path, *, command: str = "multirate reproduce"
+) -> list[Path]:
     """Write every output file of the reproduction into ``folder``.
 
     Parameters
@@ -539,6 +726,8 @@ def write_outputs(rep: Reproduction, folder: str | Path) -> list[Path]:
         The computed study.
     folder : str or Path
         An existing folder; files of the same names in it are overwritten.
+    command : str, optional
+        The command line, quoted in the report.
 
     Returns
     -------
@@ -547,7 +736,7 @@ def write_outputs(rep: Reproduction, folder: str | Path) -> list[Path]:
     """
     import matplotlib.pyplot as plt
 
-    from .plotting import figure8, figure9, figure11
+    from .plotting import figure8, figure9, figure11, figure_calibration
 
     out = Path(folder)
     (out / "table3.json").write_text(json.dumps(_jsonable(table3_dict(rep)), indent=2) + "\n")
@@ -558,11 +747,21 @@ def write_outputs(rep: Reproduction, folder: str | Path) -> list[Path]:
     (out / "table3.md").write_text(
         "# Table 3: average seek time (simulation vs the paper's experiment)\n\n"
         + _markdown_table(_HEADER, _rows(rep))
+        + "\n"
+        + _legend(rep)
     )
-    for name, fn in (("fig8.png", figure8), ("fig9.png", figure9), ("fig11.png", figure11)):
-        fig = fn(rep)
+    figures = [
+        ("fig8.png", lambda: figure8(rep)),
+        ("fig8b.png", lambda: figure8(rep, "B")),
+        ("fig9.png", lambda: figure9(rep)),
+        ("fig11.png", lambda: figure11(rep)),
+    ]
+    if rep.calibration is not None:
+        figures.append(("fig_calibration.png", lambda: figure_calibration(rep)))
+    for name, make in figures:
+        fig = make()
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
     (out / "results.json").write_text(json.dumps(_results(rep), indent=2) + "\n")
-    (out / "report.html").write_text(_report_html(rep))
-    return [out / f for f in OUTPUT_FILES]
+    (out / "report.html").write_text(_report_html(rep, command))
+    return [out / f for f in OUTPUT_FILES if (out / f).exists()]

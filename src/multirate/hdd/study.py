@@ -58,11 +58,17 @@ if TYPE_CHECKING:
     import control
 
 __all__ = [
+    "CALIBRATION_KAPPA",
+    "CALIBRATION_ZETA",
     "METHODS",
     "RESONANT",
+    "RINGING_FRACTION",
     "RING_FROM_TS",
     "SENSITIVITY_SETTINGS",
+    "STRESS_RESONANCE",
+    "THREE_SAMPLES_TS",
     "TIE_TS",
+    "Calibration",
     "CommandCurve",
     "CommandResponse",
     "Comparison",
@@ -74,6 +80,7 @@ __all__ = [
     "Reproduction",
     "SeekStats",
     "SensitivityRow",
+    "command_lead",
     "progress_total",
     "reproduce",
     "seek_table",
@@ -87,6 +94,17 @@ RESONANT = "PTC, resonance model"
 METHODS = ("PTC", "ZPETC", "Conventional", RESONANT)
 #: "After the seek": later than this many ``T_s`` from its start (ringing of Fig. 8).
 RING_FROM_TS = 6.0
+#: The calibration grid of the first mode (kappa from -1 to 0, zeta from 0.01 to 0.2).
+CALIBRATION_KAPPA = tuple(round(k, 10) for k in np.linspace(-1.0, 0.0, 11))
+CALIBRATION_ZETA = (0.01, 0.02, 0.03, 0.05, 0.08, 0.12, 0.2)
+#: "PTC settles 1-trk seeks in about 3 samples": its mean sampled seek time (counted from
+#: the trajectory's start, as the paper's 3.17 T_s) at most this.
+THREE_SAMPLES_TS = 3.5
+#: "Almost zero tracking error": the ringing after RING_FROM_TS T_s below this fraction of
+#: the seek band (noise-free, nominal variation).
+RINGING_FRACTION = 0.25
+#: The mode assumed before the calibration, kept as a stress case.
+STRESS_RESONANCE = {"resonance_hz": 2700.0, "zeta": 0.05, "kappa": -0.3}
 #: Two mean seek times closer than this (in ``T_s``) count as a tie.
 TIE_TS = 0.005
 #: Resonance changes of the sensitivity table, one parameter at a time.
@@ -139,6 +157,9 @@ class ReproduceConfig:
     scheduler : str or None
         A Dask scheduler address (or ``"local"``) to run the Monte Carlo tasks on a
         cluster instead; the results are the same.
+    calibration_seeks : int
+        Seeks per method, condition and grid point of the resonance calibration map
+        (0 skips the map).
     """
 
     seeks: int = hdd.PAPER_SEEKS
@@ -154,6 +175,7 @@ class ReproduceConfig:
     resonance: dict[str, float] = field(default_factory=lambda: dict(hdd.RESONANCE))
     workers: int | None = None
     scheduler: str | None = None
+    calibration_seeks: int = 200
 
     def __post_init__(self) -> None:
         unknown = set(self.resonance) - set(hdd.RESONANCE)
@@ -169,6 +191,7 @@ class ReproduceConfig:
         check_integer("points_per_frame", self.points_per_frame, minimum=4)
         check_integer("sensitivity_seeks", self.sensitivity_seeks, minimum=1)
         check_integer("batch", self.batch, minimum=1)
+        check_integer("calibration_seeks", self.calibration_seeks, minimum=0)
         if self.workers is not None:
             check_integer("workers", self.workers, minimum=1)
 
@@ -188,7 +211,12 @@ class SeekStats:
     settled : float
         Fraction of seeks that settled within the simulated window.
     samples_Ts, fine_samples_Ts : ndarray
-        Per-seek sampled and continuous seek times (``nan`` if not settled).
+        Per-seek sampled and continuous seek times (``nan`` if not settled), counted
+        from the trajectory's start ``t = 0``.
+    command_lead_Ts : float
+        How long before ``t = 0`` the method issues its first nonzero input (its seek
+        command): 1 for PTC (the delay), 2 for ZPETC (its preview), 0 for the settling
+        control. Seek times from the seek command are the ones above plus this.
     """
 
     mean_ms: float
@@ -200,6 +228,17 @@ class SeekStats:
     settled: float
     samples_Ts: NDArray[np.float64] = field(repr=False)
     fine_samples_Ts: NDArray[np.float64] = field(repr=False)
+    command_lead_Ts: float = 0.0
+
+    @property
+    def command_mean_Ts(self) -> float:
+        """Mean sampled seek time counted from the seek command (``T_s``)."""
+        return self.mean_Ts + self.command_lead_Ts
+
+    @property
+    def command_fine_mean_Ts(self) -> float:
+        """Mean continuous seek time counted from the seek command (``T_s``)."""
+        return self.fine_mean_Ts + self.command_lead_Ts
 
     def as_dict(self) -> dict[str, float]:
         """The numbers, for JSON.
@@ -217,6 +256,9 @@ class SeekStats:
             "fine_mean_Ts": self.fine_mean_Ts,
             "fine_std_Ts": self.fine_std_Ts,
             "settled_fraction": self.settled,
+            "command_lead_Ts": self.command_lead_Ts,
+            "command_mean_Ts": self.command_mean_Ts,
+            "command_fine_mean_Ts": self.command_fine_mean_Ts,
         }
 
 
@@ -418,6 +460,70 @@ class QuantizedSeeks:
     fraction: float
 
 
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """Where each of the paper's observations holds, over the first mode's (kappa, zeta).
+
+    Attributes
+    ----------
+    kappa, zeta : ndarray
+        The grid (:data:`CALIBRATION_KAPPA`, :data:`CALIBRATION_ZETA`).
+    means : dict
+        ``means[condition][method]``: mean continuous seek time from the seek command
+        (``T_s``), shape (kappa, zeta), ``seeks`` seeks each. (On the samples, 1-trk
+        seeks quantize to whole samples and PTC and ZPETC tie almost everywhere.)
+    three_samples_Ts : ndarray
+        PTC's condition-A mean sampled seek time from the trajectory's start.
+    ringing : ndarray
+        PTC's condition-A ringing after :data:`RING_FROM_TS` (trk, noise-free).
+    seeks : int
+    """
+
+    kappa: NDArray[np.float64]
+    zeta: NDArray[np.float64]
+    means: dict[str, dict[str, NDArray[np.float64]]]
+    three_samples_Ts: NDArray[np.float64]
+    ringing: NDArray[np.float64]
+    seeks: int
+
+    @property
+    def ptc_faster(self) -> NDArray[np.bool_]:
+        """PTC faster than ZPETC in both conditions (continuous, from the seek command)."""
+        m = self.means
+        return (m["A"]["PTC"] < m["A"]["ZPETC"] - TIE_TS) & (
+            m["B"]["PTC"] < m["B"]["ZPETC"] - TIE_TS
+        )
+
+    @property
+    def three_samples(self) -> NDArray[np.bool_]:
+        """PTC's 1-trk seek within about 3 samples (:data:`THREE_SAMPLES_TS`)."""
+        return self.three_samples_Ts <= THREE_SAMPLES_TS
+
+    @property
+    def quiet(self) -> NDArray[np.bool_]:
+        """Ringing below :data:`RINGING_FRACTION` of the seek band."""
+        return self.ringing < RINGING_FRACTION * hdd.SEEK_TOLERANCE
+
+    @property
+    def consistent(self) -> NDArray[np.bool_]:
+        """All three observations hold."""
+        return self.ptc_faster & self.three_samples & self.quiet
+
+    def least_favourable(self) -> tuple[float, float] | None:
+        """The consistent point with the largest ``|kappa|``, then the smallest ``zeta``.
+
+        Returns
+        -------
+        (kappa, zeta) or None
+            None when no grid point is consistent.
+        """
+        ok = np.argwhere(self.consistent)
+        if not ok.size:
+            return None
+        i, j = min(ok, key=lambda ij: (-abs(self.kappa[ij[0]]), self.zeta[ij[1]]))
+        return float(self.kappa[i]), float(self.zeta[j])
+
+
 @dataclass(frozen=True)
 class Findings:
     """The derived numbers the report states, computed from the run.
@@ -426,7 +532,10 @@ class Findings:
     ----------
     sampled, continuous : dict
         ``{condition: Comparison}`` of the Table 3 means on the samples and on the
-        continuous response.
+        continuous response, counted from each method's seek command (its first nonzero
+        input): what a drive measures, and fair to the method with more preview.
+    sampled_from_trajectory : dict
+        The same on the samples, counted from the trajectory's start ``t = 0``.
     no_resonance : dict or None
         ``{condition: Comparison}`` of the continuous means without the resonance
         (``kappa = 0`` row of the sensitivity table); None if there is no such row.
@@ -449,6 +558,7 @@ class Findings:
 
     sampled: dict[str, Comparison]
     continuous: dict[str, Comparison]
+    sampled_from_trajectory: dict[str, Comparison]
     no_resonance: dict[str, Comparison] | None
     trajectory_settling_Ts: dict[str, float]
     peak_seek_error: dict[str, float]
@@ -489,7 +599,14 @@ class Reproduction:
     findings : Findings
     seconds : dict
         Wall time of each stage of :func:`reproduce` (``designs``, ``monte_carlo``:
-        Table 3 and the sensitivity rows, ``following``, ``rest``).
+        Table 3 and the sensitivity rows, ``calibration``, ``following``, ``rest``).
+    calibration : Calibration or None
+        The map of the first mode's (kappa, zeta) against the paper's observations.
+    stress : dict or None
+        Table 3 (PTC, ZPETC, conventional) under :data:`STRESS_RESONANCE`, the mode
+        assumed before the calibration (None when the run uses it already).
+    example_b : dict
+        The noise-free condition-B seeks (beside Fig. 8).
     """
 
     config: ReproduceConfig
@@ -507,6 +624,9 @@ class Reproduction:
     ptc_tracking_error: float
     findings: Findings
     seconds: dict[str, float] = field(default_factory=dict)
+    calibration: Calibration | None = None
+    stress: dict[str, dict[str, SeekStats]] | None = None
+    example_b: dict[str, SimulationResult] = field(default_factory=dict)
 
     def following_case(self, model: str, kind: str) -> FollowingCase:
         """The following-mode case of one disturbance model and controller kind.
@@ -594,7 +714,26 @@ def _seek_batch(
     return np.atleast_1d(st.sampled_s), np.atleast_1d(st.fine_s)
 
 
-def _stats(sampled: NDArray[np.float64], fine: NDArray[np.float64]) -> SeekStats:
+def command_lead(ff: Feedforward) -> float:
+    """Frames from the first nonzero feedforward input (the seek command) to ``t = 0``.
+
+    Parameters
+    ----------
+    ff : Feedforward
+
+    Returns
+    -------
+    float
+        In ``T_s``; 0 when no input precedes the trajectory's start.
+    """
+    u0 = np.asarray(ff.u0).reshape(len(ff.t), -1)
+    moving = np.flatnonzero(np.any(np.abs(u0) > 0, axis=1))
+    t = np.asarray(ff.t, dtype=float)
+    first = float(t[moving[0]]) if moving.size else 0.0
+    return max(0.0, -first / hdd.SAMPLING_PERIOD)
+
+
+def _stats(sampled: NDArray[np.float64], fine: NDArray[np.float64], lead: float = 0.0) -> SeekStats:
     T = hdd.SAMPLING_PERIOD
     ok = np.isfinite(sampled) & np.isfinite(fine)
     s, f = sampled[ok], fine[ok]
@@ -608,6 +747,7 @@ def _stats(sampled: NDArray[np.float64], fine: NDArray[np.float64]) -> SeekStats
         settled=float(np.mean(ok)),
         samples_Ts=sampled / T,
         fine_samples_Ts=fine / T,
+        command_lead_Ts=lead,
     )
 
 
@@ -652,7 +792,8 @@ def _run_seek_task(task: _SeekTask) -> SeekStats:
         sampled.append(s)
         fine.append(f)
         done += count
-    return _stats(np.concatenate(sampled), np.concatenate(fine))
+    lead = command_lead(designs.seeks[task.method, name][0])
+    return _stats(np.concatenate(sampled), np.concatenate(fine), lead)
 
 
 def _seek_tasks(
@@ -689,17 +830,19 @@ def _nominal_seeks(designs: _Designs, cfg: ReproduceConfig) -> dict[str, dict[st
     return out
 
 
-def _example_seeks(designs: _Designs, cfg: ReproduceConfig) -> dict[str, SimulationResult]:
-    """Noise-free condition-A seek of PTC and ZPETC on the actual plant (Fig. 8)."""
+def _example_seeks(
+    designs: _Designs, cfg: ReproduceConfig, condition: str = "A"
+) -> dict[str, SimulationResult]:
+    """Noise-free seek of PTC and ZPETC on the actual plant (Fig. 8; condition B beside it)."""
     out = {}
     for method in ("PTC", "ZPETC"):
-        ff, timing = designs.seeks[method, "A"]
+        ff, timing = designs.seeks[method, condition]
         out[method] = simulate(
             hdd.actual_plant(**cfg.resonance),
             timing,
             feedforward=ff,
             feedback=designs.pi_lead.feedback,
-            reference=hdd.CONDITIONS["A"].trajectory(),
+            reference=hdd.CONDITIONS[condition].trajectory(),
             fine=cfg.points_per_frame // timing.N,
         )
     return out
@@ -830,6 +973,66 @@ def _sensitivity_rows(
     )
 
 
+# ---------------------------------------------------------------------- calibration
+def _calibration_tasks(cfg: ReproduceConfig) -> list[_SeekTask]:
+    if cfg.calibration_seeks == 0:
+        return []
+    seeks = min(cfg.calibration_seeks, cfg.seeks)
+    return [
+        t
+        for k in CALIBRATION_KAPPA
+        for z in CALIBRATION_ZETA
+        for t in _seek_tasks(
+            cfg, seeks, cfg.seed + 2, {**cfg.resonance, "kappa": k, "zeta": z}, ("PTC", "ZPETC")
+        )
+    ]
+
+
+def _ringing(designs: _Designs, cfg: ReproduceConfig, resonance: Mapping[str, float]) -> float:
+    """PTC's condition-A ringing after RING_FROM_TS, noise-free, on the nominal variation."""
+    ff, timing = designs.seeks["PTC", "A"]
+    sim = simulate(
+        hdd.actual_plant(**resonance),
+        timing,
+        feedforward=ff,
+        feedback=designs.pi_lead.feedback,
+        reference=hdd.CONDITIONS["A"].trajectory(),
+        fine=cfg.points_per_frame // timing.N,
+    )
+    late = sim.t_fine > RING_FROM_TS * hdd.SAMPLING_PERIOD
+    return float(np.max(np.abs(sim.e_fine[late])))
+
+
+def _calibration(
+    designs: _Designs, cfg: ReproduceConfig, tasks: list[_SeekTask], results: list[SeekStats]
+) -> Calibration | None:
+    if not tasks:
+        return None
+    K, Z = len(CALIBRATION_KAPPA), len(CALIBRATION_ZETA)
+    means = {c: {m: np.empty((K, Z)) for m in ("PTC", "ZPETC")} for c in hdd.CONDITIONS}
+    three = np.empty((K, Z))
+    ring = np.empty((K, Z))
+    per_point = 2 * len(hdd.CONDITIONS)
+    for p in range(K * Z):
+        i, j = divmod(p, Z)
+        for task, st in zip(
+            tasks[p * per_point : (p + 1) * per_point], results[p * per_point :], strict=False
+        ):
+            means[task.condition][task.method][i, j] = st.command_fine_mean_Ts
+            if task.condition == "A" and task.method == "PTC":
+                three[i, j] = st.mean_Ts
+        res = {**cfg.resonance, "kappa": CALIBRATION_KAPPA[i], "zeta": CALIBRATION_ZETA[j]}
+        ring[i, j] = _ringing(designs, cfg, res)
+    return Calibration(
+        kappa=np.array(CALIBRATION_KAPPA),
+        zeta=np.array(CALIBRATION_ZETA),
+        means=means,
+        three_samples_Ts=three,
+        ringing=ring,
+        seeks=tasks[0].seeks,
+    )
+
+
 # ---------------------------------------------------------------------- findings
 def _trajectory_settling(cfg: ReproduceConfig) -> dict[str, float]:
     """When y* itself enters the seek band for good, in T_s (the floor of exact tracking)."""
@@ -861,9 +1064,12 @@ def _findings(
     T = hdd.SAMPLING_PERIOD
     conds = tuple(hdd.CONDITIONS)
 
-    def compare(t: Mapping[str, Mapping[str, SeekStats]], fine: bool) -> dict[str, Comparison]:
+    def compare(
+        t: Mapping[str, Mapping[str, SeekStats]], fine: bool, command: bool = True
+    ) -> dict[str, Comparison]:
         def mean(s: SeekStats) -> float:
-            return s.fine_mean_Ts if fine else s.mean_Ts
+            lead = s.command_lead_Ts if command else 0.0
+            return (s.fine_mean_Ts if fine else s.mean_Ts) + lead
 
         return {c: Comparison.of(mean(t[c]["PTC"]), mean(t[c]["ZPETC"])) for c in conds}
 
@@ -873,6 +1079,7 @@ def _findings(
     return Findings(
         sampled=compare(table3, fine=False),
         continuous=compare(table3, fine=True),
+        sampled_from_trajectory=compare(table3, fine=False, command=False),
         no_resonance=compare(no_res[0].stats, fine=True) if no_res else None,
         trajectory_settling_Ts=_trajectory_settling(cfg),
         peak_seek_error={m: float(np.max(np.abs(s.e_fine))) for m, s in example.items()},
@@ -955,10 +1162,19 @@ def reproduce(
     # progress: one step per Table 3 seek, one per finished sensitivity row
     table_tasks = _seek_tasks(cfg, cfg.seeks, cfg.seed, cfg.resonance)
     groups = _sensitivity_tasks(cfg)
-    tasks = table_tasks + [t for g in groups for t in g]
-    weights = [t.seeks for t in table_tasks] + [
-        int(i == len(g) - 1) for g in groups for i in range(len(g))
-    ]
+    stressed = dict(cfg.resonance) != {**cfg.resonance, **STRESS_RESONANCE}
+    stress_tasks = (
+        _seek_tasks(cfg, cfg.seeks, cfg.seed, {**cfg.resonance, **STRESS_RESONANCE}, METHODS[:3])
+        if stressed
+        else []
+    )
+    calib_tasks = _calibration_tasks(cfg)
+    tasks = table_tasks + [t for g in groups for t in g] + stress_tasks + calib_tasks
+    weights = (
+        [t.seeks for t in table_tasks]
+        + [int(i == len(g) - 1) for g in groups for i in range(len(g))]
+        + [0] * (len(stress_tasks) + len(calib_tasks))
+    )
     results = map_tasks(
         _run_seek_task,
         tasks,
@@ -971,8 +1187,13 @@ def reproduce(
     rest = results[len(table_tasks) :]
     per_row = [rest[i * len(g) : (i + 1) * len(g)] for i, g in enumerate(groups)]
     sensitivity = _sensitivity_rows(groups, per_row)
+    rest = rest[sum(len(g) for g in groups) :]
+    stress = _tabulate(stress_tasks, rest[: len(stress_tasks)]) if stress_tasks else None
     lap("monte_carlo")
+    calibration = _calibration(designs, cfg, calib_tasks, rest[len(stress_tasks) :])
+    lap("calibration")
     example = _example_seeks(designs, cfg)
+    example_b = _example_seeks(designs, cfg, "B")
     following = _following(cfg, progress)
     lap("following")
     nominal = _nominal_seeks(designs, cfg)
@@ -996,4 +1217,7 @@ def reproduce(
         ptc_tracking_error=ptc_error,
         findings=findings,
         seconds=seconds,
+        calibration=calibration,
+        stress=stress,
+        example_b=example_b,
     )
