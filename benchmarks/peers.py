@@ -19,6 +19,9 @@ over rounds is printed beside it; the machine is shared and noisy):
   delay as an index shift of the input sequence, the frame-rate PI-lead stepped every
   80 fine steps, one ``einsum`` per fine step. Checked against ``simulate`` to 1e-12.
   For one shared plant the same loop uses one matrix for all runs.
+(``reproduce`` is compared with ``--calibration-seeks 0``, the work the older commits do;
+the default run with the calibration map is timed too.)
+
 * ``forced_response``/``solve_ivp`` (one run): python-control's ``forced_response`` of
   the fast-rate model with the delay as 44 extra states, and scipy's ``solve_ivp``
   (tolerances 1e-10, integrated piece by piece between input switches), both replaying
@@ -216,7 +219,9 @@ sys.exit(code)
 """
 
 
-def _cli_run(pythonpath: str | None, seeks: int) -> tuple[float, float]:
+def _cli_run(
+    pythonpath: str | None, seeks: int, extra: tuple[str, ...] = ()
+) -> tuple[float, float]:
     """Wall time (s) and peak RSS (MB, of the largest of its processes) of a reproduce run."""
     out = Path(tempfile.mkdtemp()) / "out"
     env = dict(os.environ, MPLBACKEND="Agg")
@@ -225,7 +230,7 @@ def _cli_run(pythonpath: str | None, seeks: int) -> tuple[float, float]:
     cmd = [sys.executable, "-c", _CLI, "reproduce", "--out", str(out), "--quiet"]
     t0 = time.perf_counter()
     done = subprocess.run(
-        [*cmd, "--seeks", str(seeks)], env=env, check=True, capture_output=True, text=True
+        [*cmd, "--seeks", str(seeks), *extra], env=env, check=True, capture_output=True, text=True
     )
     wall = time.perf_counter() - t0
     peak = int(done.stderr.split("PEAK_KB")[-1].split()[0]) / 1024
@@ -317,9 +322,11 @@ def main() -> None:
         )
         contenders[args.baseline_commit] = str(tmp / "src")
     cli = {k: [] for k in contenders}
+    # the older commits have no calibration map: compare the same work
+    same_work = ("--calibration-seeks", "0")
     for _ in range(2 if args.quick else 3):  # interleaved
         for name, path in contenders.items():
-            cli[name].append(_cli_run(path, seeks))
+            cli[name].append(_cli_run(path, seeks, same_work if path is None else ()))
     for name, runs in cli.items():
         walls = [w for w, _ in runs]
         print(f"reproduce_{seeks}_seeks_{name}_s: {_best(walls)}")
@@ -327,8 +334,10 @@ def main() -> None:
     if args.baseline_commit:
         ratio = min(w for w, _ in cli[args.baseline_commit]) / min(w for w, _ in cli["this"])
         print(f"speedup_reproduce_vs_{args.baseline_commit}: {ratio:.1f}")
+    wall, peak = _cli_run(None, seeks)
+    print(f"reproduce_{seeks}_seeks_with_calibration_map_s: {wall:.1f} (peak {peak:.0f} MB)")
     if not args.quick:
-        wall, peak = _cli_run(None, 20_000)
+        wall, peak = _cli_run(None, 20_000, same_work)
         print(f"reproduce_20000_seeks_s: {wall:.1f}")
         print(f"reproduce_20000_seeks_peak_mb: {peak:.0f}")
     if tmp is not None:
