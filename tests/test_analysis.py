@@ -1,7 +1,6 @@
 import control
 import numpy as np
 import pytest
-from multirate.metrics import pes_statistics, seek_time, settling_time, tracking_error
 
 from multirate import (
     Disturbances,
@@ -14,6 +13,7 @@ from multirate import (
     simulate,
 )
 from multirate.analysis import loop_margins, loop_response, sinusoidal_steady_state
+from multirate.metrics import pes_statistics, seek_time, settling_time, tracking_error
 from multirate.signals import sinusoid
 from reference import SineTrajectory
 

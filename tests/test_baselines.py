@@ -198,9 +198,8 @@ def test_dob_bad_input():
 
 # ------------------------------------------------------------ conventional settling
 def test_settling_ivc_cancels_the_slowest_modes_and_speeds_the_seek():
-    from multirate.metrics import seek_time
-
     from multirate import design_settling_control
+    from multirate.metrics import seek_time
     from multirate.models.closed_loop import FrameLoop, frame_feedback
 
     fb = design_pi_lead(hdd.nominal_plant(), T, crossover_hz=400.0, phase_margin_deg=35.0)

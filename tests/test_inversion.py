@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from multirate.metrics import seek_time
 
 from multirate import (
     Plant,
@@ -15,6 +14,7 @@ from multirate import (
     simulate,
 )
 from multirate.designs.inversion import relative_degree, stable_inverse
+from multirate.metrics import seek_time
 
 T = hdd.SAMPLING_PERIOD
 

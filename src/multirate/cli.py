@@ -329,6 +329,17 @@ def _argv_shown() -> list[str]:
     return [shlex.quote(a) for a in sys.argv[1:]]
 
 
+def _run_options(p: argparse.ArgumentParser) -> None:
+    """--out, --force, --workers, --scheduler and --quiet of the long commands."""
+    p.add_argument("--out", required=True, help="output folder (written atomically)")
+    p.add_argument(
+        "--force", action="store_true", help="replace --out if it is an earlier multirate output"
+    )
+    p.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
+    _scheduler_option(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def _scheduler_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--scheduler",
@@ -662,11 +673,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE:NAME",
         help="also score a design exported by `multirate design` (designs.json/.npz/.mat)",
     )
-    ben.add_argument("--out", required=True)
-    ben.add_argument("--force", action="store_true")
-    ben.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
-    _scheduler_option(ben)
-    ben.add_argument("--quiet", action="store_true", help="no progress bar")
+    _run_options(ben)
     ben.set_defaults(func=_benchmark)
     swp = sub.add_parser(
         "sweep",
@@ -688,12 +695,8 @@ def build_parser() -> argparse.ArgumentParser:
         "pi_lead: crossover_hz, phase_margin_deg)",
     )
     swp.add_argument("--version", type=int, choices=[1, 2], default=1, dest="nss_version")
-    swp.add_argument("--revolutions", type=int, default=1000)
-    swp.add_argument("--out", required=True)
-    swp.add_argument("--force", action="store_true")
-    swp.add_argument("--workers", type=int, default=None)
-    _scheduler_option(swp)
-    swp.add_argument("--quiet", action="store_true")
+    swp.add_argument("--revolutions", type=int, default=1000, help="per case (default 1000)")
+    _run_options(swp)
     swp.set_defaults(func=_sweep)
     demo = sub.add_parser("demo", help="lift the paper's HDD plant and print the matrices")
     demo.add_argument(
