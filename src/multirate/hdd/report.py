@@ -618,11 +618,12 @@ def _differences_section(rep: Reproduction) -> str:
         st = A[q.method].samples_Ts
         settled = int(np.sum(np.isfinite(st)))
         count = round(q.fraction * settled)
-        rest = settled - count
-        tail = (
-            f"all {settled} settled seeks" if rest == 0 else f"{count} of {settled} ({rest} more)"
+        if count == settled:
+            return f"all {settled} settled {q.method} seeks take {q.samples} samples"
+        return (
+            f"{count} of the {settled} settled {q.method} seeks take {q.samples} samples "
+            f"({settled - count} others)"
         )
-        return f"{tail} of the {q.method} seeks take {q.samples} samples"
 
     quantized = " and ".join(share(q) for q in fd.quantization)
     zeros = ", ".join(f"{z:.2f}" for z in fd.zpetc_zeros_kept) or "none"
