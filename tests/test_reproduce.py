@@ -97,7 +97,7 @@ def test_writes_every_file(small_run, study):
         "fig8.png",
         "fig9.png",
         "fig11.png",
-        "Sensitivity to the assumed resonance",
+        "Sensitivity to the first mode",
         "Where and why the simulation differs",
         "3.17",
         "3.77",
@@ -156,7 +156,7 @@ def test_report_only_formats_the_typed_results(study):
         "0.012 trk with PTC and 0.065 trk with ZPETC",
         "after 1.23 / 9.88 T_s",
         "covered 43.2% of the distance at t = 0 (PTC 0.0%)",
-        "PTC is faster (1.11 vs 2.22 T_s, PTC vs ZPETC)",
+        "PTC is faster (1.11 vs 2.22 T_s, PTC vs ZPETC; difference -1.11)",
         "3.21e-07 trk",
     ):
         assert needle in text, needle

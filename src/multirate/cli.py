@@ -377,9 +377,14 @@ def _benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             parser.error(f"--controller must be FILE:NAME (e.g. designs.json:pdr); got {item!r}")
         try:
             exp = read_designs(path)
-            d = exp.designs[name]
         except (OSError, ValueError, KeyError) as exc:
-            parser.error(f"--controller {item}: cannot read design {name!r} from {path}: {exc}")
+            parser.error(f"--controller {item}: cannot read {path}: {exc}")
+        if name not in exp.designs:
+            parser.error(
+                f"--controller {item}: {path} has no design {name!r}; it has "
+                f"{', '.join(sorted(exp.designs))}"
+            )
+        d = exp.designs[name]
         if abs(d.timing.period - nss_drive.timing(v).period) > 1e-12 * d.timing.period:
             parser.error(
                 f"--controller {item}: its frame period {d.timing.period:.6g} s is not the "

@@ -127,8 +127,12 @@ class LoopMargins:
     Attributes
     ----------
     crossover_hz : float
-        Gain (0 dB) crossover frequency.
+        Gain (0 dB) crossover frequency (with several, the one of the smallest margin).
     phase_margin_deg : float
+        At each 0 dB crossing, the angle between ``L`` and ``-1`` (``180 - |arg L|``, in
+        [0, 180]): how much phase lag or lead it takes to reach ``-1``; the smallest over
+        the crossings. Whether the loop is stable is :attr:`stable` (the closed-loop
+        poles), not the sign of this number.
     gain_margin_db : float
         How much the loop gain may grow: the smallest ``-20 log10 |L|`` at a -180 deg
         crossing where ``|L| < 1`` (``inf`` if there is none). The gain-reduction
@@ -214,7 +218,10 @@ def loop_margins(plant: PlantLike, timing: FrameTiming, feedback: DiscreteLike) 
     crossings = []
     for k in np.flatnonzero(np.sign(mag[:-1]) != np.sign(mag[1:])):
         fc = brentq(lambda x: abs(loop(np.array([x]))[0]) - 1.0, grid[k], grid[k + 1], xtol=1e-12)
-        crossings.append((float(np.degrees(np.angle(-loop(np.array([fc]))[0]))), fc))
+        # the angular distance of L from -1 on the unit circle: the phase that may be added
+        # or removed before the locus touches -1, whichever side it crosses on
+        lag = abs(float(np.degrees(np.angle(-loop(np.array([fc]))[0]))))
+        crossings.append((lag, fc))
     im = Lg.imag
     phase_cross = []
     for k in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):

@@ -152,8 +152,7 @@ def figure9(rep: Reproduction) -> Any:
     ax[2].set(
         ylabel="|y/y*| - 1",
         xlabel="frequency [Hz]",
-        title="(c) PTC's gain deviation from 1, magnified (at the samples: the delay puts "
-        "them between evaluation instants)",
+        title="(c) PTC's gain deviation |y/y*| - 1, magnified",
     )
     ax[2].ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
     ax[0].set_ylim(-6, 1)

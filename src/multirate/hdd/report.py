@@ -338,9 +338,15 @@ def _verdict(c: Comparison) -> str:
 
 
 def _faster(c: Comparison, unit: str = "T_s") -> str:
+    known = np.isfinite(c.uncertainty)
+    pm = f" +- {c.uncertainty:.2f}" if known else ""
     if c.faster is None:
-        return f"the two tie ({c.ptc:.2f} {unit})"
-    return f"{c.faster} is faster ({c.ptc:.2f} vs {c.zpetc:.2f} {unit}, PTC vs ZPETC)"
+        return f"the two tie ({c.ptc:.2f} {unit}{', difference' + pm if known else ''})"
+    note = "" if not known or c.resolved else ", within the Monte Carlo's uncertainty"
+    return (
+        f"{c.faster} is faster ({c.ptc:.2f} vs {c.zpetc:.2f} {unit}, PTC vs ZPETC; "
+        f"difference {c.ptc - c.zpetc:+.2f}{pm}{note})"
+    )
 
 
 def _paper_Ts(cond: str, method: str) -> float:
@@ -466,11 +472,19 @@ mode; on the continuous response from the seek command, condition B:
             "<h2>Calibration of the first mode</h2><p>Not computed in this run.</p>" + stress_rows
         )
     found = c.least_favourable()
+    agree = found is not None and found == (res["kappa"], res["zeta"])
     here = (
-        f"this run's map puts the least favourable consistent point at kappa = {found[0]:g}, "
-        f"zeta = {found[1]:g}"
-        if found
-        else "no grid point of this run's map is consistent with all three"
+        "this run's map agrees"
+        if agree
+        else (
+            f"this run's map, with {c.seeks} seeks per point, puts the boundary point at "
+            f"kappa = {found[0]:g}, zeta = {found[1]:g} instead: near the boundary the "
+            "difference between the two methods is within a small Monte Carlo's noise, "
+            "which is why the default was chosen with 400 seeks per point and checked with "
+            f"{hdd.PAPER_SEEKS}"
+            if found
+            else "no grid point of this run's map is consistent with all three"
+        )
     )
     fd = rep.findings
     verdict = " and ".join(f"{cond}: {_faster(fd.continuous[cond])}" for cond in hdd.CONDITIONS)
@@ -488,9 +502,10 @@ than {RINGING_FRACTION:.0%} of the {band:.3f} trk band.</p>
 <p>The default is the <b>least favourable</b> point of the consistent region: the largest
 |kappa|, then the smallest zeta, chosen from a map of 400 seeks per point and confirmed by the
 full Monte Carlo: kappa = {res["kappa"]:g}, zeta = {res["zeta"]:g} at
-{res["resonance_hz"]:g} Hz (the star); {here} (with {c.seeks} seeks a point near the boundary can
-flip). With the default the full Monte Carlo gives {verdict}. The earlier assumption (the cross)
-is kept as a stress case.</p>
+{res["resonance_hz"]:g} Hz (the star); {here}. The consistent region is narrow for large modes:
+only heavy damping keeps their ringing small. With the default the full Monte Carlo gives, on
+the continuous response from the seek command, {verdict} (two standard errors of the paired
+difference). The earlier assumption (the cross) is kept as a stress case.</p>
 {stress_rows}"""
 
 
@@ -501,15 +516,25 @@ def _fig8_section(rep: Reproduction) -> str:
 <p>Paper: ZPETC shows a large tracking error from the unstable zero, PTC almost none, and PTC's
 multirate input is smooth. Here: on the nominal model PTC's error is
 {_fmt(rep.ptc_tracking_error)} trk at the evaluation instants; on the actual plant (panel b)
-the peak error during the seek is {err["PTC"]:.3f} trk with PTC and {err["ZPETC"]:.3f} trk with
-ZPETC, and both ring at the assumed resonance afterwards. Panel (d) replaces the experiment with
-the simulated distribution of the continuous seek time.</p>"""
+the peak error during the seek is {err["PTC"]:.3f} trk with PTC and {err["ZPETC"]:.3f} trk
+with ZPETC{_peak_note(err)}, and both ring at the first mode afterwards. Panel (d) replaces the
+experiment with the simulated distribution of the continuous seek time.</p>"""
 
 
 def _stress_b(rep: Reproduction) -> Comparison:
     assert rep.stress is not None
     b = rep.stress["B"]
     return Comparison.of(b["PTC"].command_fine_mean_Ts, b["ZPETC"].command_fine_mean_Ts)
+
+
+def _peak_note(err: dict[str, float]) -> str:
+    if err["PTC"] <= err["ZPETC"]:
+        return ""
+    return (
+        ": unlike in the paper's experiment PTC's is the larger one, as its multirate input "
+        "drives the first mode harder than ZPETC's single-rate one (on the nominal rigid-body "
+        "model it tracks exactly)"
+    )
 
 
 def _fig8b_section(rep: Reproduction) -> str:
@@ -587,7 +612,7 @@ def _sensitivity_section(rep: Reproduction) -> str:
     res = rep.config.resonance
 
     def entry(s: SeekStats) -> str:
-        return f"{s.mean_Ts:.2f} / {s.fine_mean_Ts:.2f}"
+        return f"{s.command_mean_Ts:.2f} / {s.command_fine_mean_Ts:.2f}"
 
     rows = [
         [", ".join(f"{k} = {v:g}" for k, v in row.change.items()) or "as assumed"]
@@ -596,10 +621,11 @@ def _sensitivity_section(rep: Reproduction) -> str:
     ]
     header = ["resonance"] + [f"{c}: {m}" for c in hdd.CONDITIONS for m in ("PTC", "ZPETC")]
     seeks = rep.sensitivity[0].seeks if rep.sensitivity else 0
-    return f"""<h2>Sensitivity to the assumed resonance</h2>
+    return f"""<h2>Sensitivity to the first mode</h2>
 <p>The paper gives only "first mechanical resonance around {hdd.PAPER_RESONANCE_HZ / 1e3:g} kHz".
-Mean seek time [T_s], sampled / continuous, {seeks} seeks per entry, changing one parameter at a
-time from f = {res["resonance_hz"]:g} Hz, zeta = {res["zeta"]:g}, kappa = {res["kappa"]:g}:</p>
+Mean seek time from the seek command [T_s], sampled / continuous, {seeks} seeks per entry,
+changing one parameter at a time from f = {res["resonance_hz"]:g} Hz, zeta = {res["zeta"]:g},
+kappa = {res["kappa"]:g}:</p>
 {_html_table(header, rows)}"""
 
 
@@ -620,9 +646,12 @@ def _differences_section(rep: Reproduction) -> str:
         count = round(q.fraction * settled)
         if count == settled:
             return f"all {settled} settled {q.method} seeks take {q.samples} samples"
+        others = st[np.isfinite(st)]
+        longer = int(np.sum(np.round(others) > q.samples))
+        what = "longer" if longer == settled - count else "other lengths"
         return (
             f"{count} of the {settled} settled {q.method} seeks take {q.samples} samples "
-            f"({settled - count} others)"
+            f"({settled - count} take {what})"
         )
 
     quantized = " and ".join(share(q) for q in fd.quantization)
@@ -643,9 +672,9 @@ with a peak of {fd.ringing["PTC"]:.3f} trk with PTC and {fd.ringing["ZPETC"]:.3f
 against a band of {hdd.SEEK_TOLERANCE:.3f} trk, so whether a seek counts as settled at a given
 sample is close to a threshold. {no_res}</li>
 <li><b>Seek time on the samples is quantized to T_s.</b> Averages such as the paper's
-{_paper_Ts("A", "PTC"):.3g} T_s mix seeks of different whole numbers of samples. Here for
-condition A {quantized}; on the samples {_faster(fd.sampled["A"])}, on the continuous response
-{_faster(fd.continuous["A"])}.</li>
+{_paper_Ts("A", "PTC"):.3g} T_s mix seeks of different whole numbers of samples. Here, counted
+from y*'s start, for condition A {quantized}. Counted from the seek command, on the samples
+{_faster(fd.sampled["A"])}, on the continuous response {_faster(fd.continuous["A"])}.</li>
 <li><b>Seek start.</b> Table 3 gives the seek time from t = 0, the start of y*, and from each
 method's seek command, its first nonzero input; the comparison uses the seek command, which is
 what a drive measures and does not favour the method with more preview. ZPETC's zero-phase

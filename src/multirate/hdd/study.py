@@ -418,28 +418,69 @@ class Comparison:
     ptc, zpetc : float
     faster : str or None
         ``"PTC"`` or ``"ZPETC"``; None when they are within :data:`TIE_TS`.
+    uncertainty : float
+        Two standard errors of the paired difference ``ptc - zpetc`` over the Monte
+        Carlo's seeks (the same drives and noise for both; nan when not known).
     """
 
     ptc: float
     zpetc: float
     faster: str | None
+    uncertainty: float = float("nan")
+
+    @property
+    def resolved(self) -> bool:
+        """Whether the difference exceeds its uncertainty (two standard errors)."""
+        return not abs(self.ptc - self.zpetc) <= self.uncertainty
 
     @classmethod
-    def of(cls, ptc: float, zpetc: float) -> Comparison:
+    def of(cls, ptc: float, zpetc: float, uncertainty: float = float("nan")) -> Comparison:
         """Compare two mean seek times.
 
         Parameters
         ----------
         ptc, zpetc : float
             Mean seek times (``T_s``).
+        uncertainty : float, optional
+            Two standard errors of their paired difference.
 
         Returns
         -------
         Comparison
         """
         if abs(ptc - zpetc) < TIE_TS:
-            return cls(ptc, zpetc, None)
-        return cls(ptc, zpetc, "PTC" if ptc < zpetc else "ZPETC")
+            return cls(ptc, zpetc, None, uncertainty)
+        return cls(ptc, zpetc, "PTC" if ptc < zpetc else "ZPETC", uncertainty)
+
+    @classmethod
+    def paired(cls, ptc: SeekStats, zpetc: SeekStats, *, fine: bool, command: bool) -> Comparison:
+        """Compare two methods' Monte Carlo seek times seek by seek (the same drives).
+
+        Parameters
+        ----------
+        ptc, zpetc : SeekStats
+            Of the same seeks (same plants and noise, in the same order).
+        fine : bool
+            Continuous (True) or sampled seek times.
+        command : bool
+            Counted from each method's seek command (True) or from y*'s start.
+
+        Returns
+        -------
+        Comparison
+            The means of the seeks both settled, and two standard errors of the
+            difference.
+        """
+        a = ptc.fine_samples_Ts if fine else ptc.samples_Ts
+        b = zpetc.fine_samples_Ts if fine else zpetc.samples_Ts
+        if command:
+            a, b = a + ptc.command_lead_Ts, b + zpetc.command_lead_Ts
+        ok = np.isfinite(a) & np.isfinite(b)
+        if ok.sum() < 2 or a.shape != b.shape:  # too few seeks: the means alone
+            return cls.of(float(np.nanmean(a)), float(np.nanmean(b)))
+        d = a[ok] - b[ok]
+        se = float(np.std(d, ddof=1) / np.sqrt(d.size))
+        return cls.of(float(np.mean(a[ok])), float(np.mean(b[ok])), 2 * se)
 
 
 @dataclass(frozen=True)
@@ -1067,11 +1108,10 @@ def _findings(
     def compare(
         t: Mapping[str, Mapping[str, SeekStats]], fine: bool, command: bool = True
     ) -> dict[str, Comparison]:
-        def mean(s: SeekStats) -> float:
-            lead = s.command_lead_Ts if command else 0.0
-            return (s.fine_mean_Ts if fine else s.mean_Ts) + lead
-
-        return {c: Comparison.of(mean(t[c]["PTC"]), mean(t[c]["ZPETC"])) for c in conds}
+        return {
+            c: Comparison.paired(t[c]["PTC"], t[c]["ZPETC"], fine=fine, command=command)
+            for c in conds
+        }
 
     no_res = [row for row in sensitivity if row.change == {"kappa": 0.0}]
     quantization = (_quantized(m, table3["A"][m]) for m in ("PTC", "ZPETC"))
