@@ -169,7 +169,7 @@ def test_report_takes_the_papers_numbers_from_the_drive_module(study, monkeypatc
     monkeypatch.setattr(hdd.drive, "PAPER_FOLLOWING_CROSSOVER_HZ", 654.0)
     monkeypatch.setattr(hdd.drive, "PAPER_SEEKS", 4321)
     text = _text(report._report_html(study))
-    assert "Paper (experiment): 1.23 vs 3.77 T_s" in text
+    assert "paper: 1.23 vs 3.77 T_s" in text
     assert "the paper's 1.23 T_s" in text
     assert "the paper's 654 Hz" in text and "averages 4321 seeks" in text
     assert "Paper (experiment): 3.17" not in text

@@ -339,7 +339,7 @@ def _verdict(c: Comparison) -> str:
 
 def _faster(c: Comparison, unit: str = "T_s") -> str:
     known = np.isfinite(c.uncertainty)
-    pm = f" +- {c.uncertainty:.2f}" if known else ""
+    pm = f" +- {c.uncertainty:.2g}" if known else ""
     if c.faster is None:
         return f"the two tie ({c.ptc:.2f} {unit}{', difference' + pm if known else ''})"
     note = "" if not known or c.resolved else ", within the Monte Carlo's uncertainty"
@@ -368,10 +368,12 @@ def _summary(rep: Reproduction) -> str:
     def seek_item(cond: str, lead: str) -> str:
         p, z = t3[cond]["PTC"], t3[cond]["ZPETC"]
         c = hdd.CONDITIONS[cond]
-        return f"""<li><b>Seek time, condition {cond} ({c.amplitude:g} trk):</b> PTC
-{p.mean_Ts:.2f} T_s, ZPETC {z.mean_Ts:.2f} T_s at the samples ({_verdict(fd.sampled[cond])});
-{lead} {p.fine_mean_Ts:.2f} vs {z.fine_mean_Ts:.2f} T_s ({_verdict(fd.continuous[cond])}).
-Paper (experiment): {_paper_Ts(cond, "PTC"):.3g} vs {_paper_Ts(cond, "ZPETC"):.3g} T_s.</li>"""
+        return f"""<li><b>Seek time, condition {cond} ({c.amplitude:g} trk), from the seek
+command:</b> PTC {p.command_mean_Ts:.2f} T_s, ZPETC {z.command_mean_Ts:.2f} T_s at the samples
+({_verdict(fd.sampled[cond])}); {lead} {p.command_fine_mean_Ts:.2f} vs
+{z.command_fine_mean_Ts:.2f} T_s ({_verdict(fd.continuous[cond])}). From y*'s start (as the
+paper's experiment is usually read) {p.mean_Ts:.2f} vs {z.mean_Ts:.2f}; paper:
+{_paper_Ts(cond, "PTC"):.3g} vs {_paper_Ts(cond, "ZPETC"):.3g} T_s.</li>"""
 
     return f"""<h2>Summary</h2>
 <ul>
@@ -386,9 +388,9 @@ which the {_us(hdd.TOTAL_DELAY)} delay places between evaluation instants, the g
 {seek_item("A", "on the continuous response")}
 {seek_item("B", "continuous")}
 <li><b>Beyond the paper: PTC on the resonant model.</b> Designed on the
-{_resonant_order(rep)} model with the assumed mode (exact stable inversion; N = {res.N} as the
-drive allows, so M = {res.M}), PTC takes {A[RESONANT].mean_Ts:.2f} / {B[RESONANT].mean_Ts:.2f} T_s
-at the samples for A / B (continuous {A[RESONANT].fine_mean_Ts:.2f} /
+{_resonant_order(rep)} model with the calibrated first mode (exact stable inversion;
+N = {res.N} as the drive allows, so M = {res.M}), PTC takes {A[RESONANT].mean_Ts:.2f} /
+{B[RESONANT].mean_Ts:.2f} T_s at the samples for A / B (continuous {A[RESONANT].fine_mean_Ts:.2f} /
 {B[RESONANT].fine_mean_Ts:.2f}): the ringing that decides condition B is gone, and the seek time
 is essentially that of the trajectory itself
 (y* enters the band after {fd.trajectory_settling_Ts["A"]:.2f} /
@@ -442,7 +444,7 @@ def _calibration_section(rep: Reproduction) -> str:
             "from seek command [T_s]",
             "continuous from seek command [T_s]",
             "settled",
-            "calibrated default, continuous [T_s]",
+            "calibrated default, continuous from seek command [T_s]",
             "paper [T_s]",
         ]
         rows = []
