@@ -68,11 +68,9 @@ def test_disturbances_are_seeded_and_sized_as_described():
     assert np.allclose(a.rro[:220], a.rro[220:440], atol=1e-12)
     d = drive.parameters(1)["disturbance"]
     seq = np.asarray(d["RROSequence"])
-    t = np.arange(220) * drive.timing(1).period
     sines = a.rro[:220] - seq
     assert np.max(np.abs(sines)) <= sum(d["AmpRRO_track"]) + 1e-12
     assert np.abs(np.fft.rfft(sines)[1]) / 110 == pytest.approx(0.15, rel=1e-9)
-    del t
 
 
 def test_frame_samples_refuse_other_instants():
@@ -87,7 +85,8 @@ def test_score_against_hand_computed_values():
     """PES = RPE pattern + revolution-alternating offsets: both scores by hand."""
     T = drive.timing(1).period
     drop = 264  # 10 ms / 37.88 us
-    assert int(np.ceil(drive.DROP_S / T - 1e-9)) == drop
+    assert int(np.ceil(drive.DROP_S / T - 1e-9)) == drop == drive.dropped_samples(1)
+    assert drive.min_revolutions(1) == drive.min_revolutions(2) == 4
     revs = 6
     r = 0.01 * np.sin(2 * np.pi * np.arange(220) / 220) + 0.004 * (np.arange(220) % 3)
     a = np.array([0.002, -0.001, 0.003, -0.004, 0.0, 0.001])  # per revolution

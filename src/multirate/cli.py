@@ -256,7 +256,7 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         )
         with bar:
             done.append(reproduce(cfg, progress=bar.update))
-        write_outputs(done[0], partial, command="multirate " + " ".join(_argv_shown()))
+        write_outputs(done[0], partial, command=_command_line(args))
 
     status = _into_folder(args, parser, work)
     if status is not None:
@@ -298,7 +298,7 @@ def _design(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
     def work(partial: Path) -> None:
         verification.append(verify_designs(designs))
-        command = f"multirate design {args.spec} --out {args.out}" + (" --force" * args.force)
+        command = _command_line(args)
         written.append(write_design_outputs(verification[0], partial, command=command))
 
     status = _into_folder(args, parser, work)
@@ -318,15 +318,22 @@ def _design(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     return 0
 
 
-# 10 ms (264 samples) dropped, then 2 whole revolutions of 220 samples
-_MIN_REVOLUTIONS = 4
+def _check_revolutions(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    from .nss import drive as nss_drive
+
+    least = nss_drive.min_revolutions(args.nss_version)
+    if args.revolutions < least:
+        parser.error(
+            f"--revolutions must be an integer >= {least} (the score drops 10 ms "
+            f"and needs 2 whole revolutions after it); got {args.revolutions}"
+        )
 
 
-def _argv_shown() -> list[str]:
-    """The command line as given (for the report)."""
+def _command_line(args: argparse.Namespace) -> str:
+    """The command line as given, quoted for a shell (for the reports)."""
     import shlex
 
-    return [shlex.quote(a) for a in sys.argv[1:]]
+    return " ".join(["multirate", *(shlex.quote(a) for a in args.argv)])
 
 
 def _run_options(p: argparse.ArgumentParser) -> None:
@@ -364,11 +371,7 @@ def _benchmark(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
     from .nss.study import CONTROLLERS, design_controller, score_controller
     from .workflow.export import read_designs
 
-    if args.revolutions < _MIN_REVOLUTIONS:
-        parser.error(
-            f"--revolutions must be an integer >= {_MIN_REVOLUTIONS} (the score drops 10 ms "
-            f"and needs 2 whole revolutions after it); got {args.revolutions}"
-        )
+    _check_revolutions(parser, args)
     v = args.nss_version
     designs: dict[str, Any] = {}
     for item in args.controller:
@@ -462,11 +465,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             f"--grid: {args.controller} has the parameters {sorted(DESIGN[args.controller])}; "
             f"got {sorted(unknown)}"
         )
-    if args.revolutions < _MIN_REVOLUTIONS:
-        parser.error(
-            f"--revolutions must be an integer >= {_MIN_REVOLUTIONS} (the score drops 10 ms "
-            f"and needs 2 whole revolutions after it); got {args.revolutions}"
-        )
+    _check_revolutions(parser, args)
     total = math.prod(len(v) for v in grid.values()) * len(nss_drive.cases(args.nss_version))
     start = time.perf_counter()
     points: list[Any] = []
@@ -750,7 +749,9 @@ def _join_negative_values(argv: Sequence[str]) -> list[str]:
 
 def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else argv))
+    given = list(sys.argv[1:] if argv is None else argv)
+    args = parser.parse_args(_join_negative_values(given))
+    args.argv = given  # what the reports quote
     if not hasattr(args, "func"):
         parser.print_help()
         return 0

@@ -44,8 +44,11 @@ __all__ = [
     "FrameSamples",
     "cases",
     "disturbance",
+    "dropped_samples",
+    "min_revolutions",
     "nominal_model",
     "parameters",
+    "pes_record",
     "score",
     "timing",
 ]
@@ -289,6 +292,57 @@ class FrameSamples:
         return np.asarray(self.values[k], dtype=np.float64)
 
 
+def dropped_samples(version: int = 1) -> int:
+    """Samples the score drops at the start of a record (10 ms: 264 at ``T_s``).
+
+    Parameters
+    ----------
+    version : {1, 2}
+
+    Returns
+    -------
+    int
+    """
+    return int(np.ceil(DROP_S / parameters(version)["plant"]["Ts_PES_s"] - 1e-9))
+
+
+def min_revolutions(version: int = 1) -> int:
+    """The shortest record the score accepts: the dropped 10 ms and 2 whole revolutions.
+
+    Parameters
+    ----------
+    version : {1, 2}
+
+    Returns
+    -------
+    int
+        Revolutions (4 for both versions).
+    """
+    spr = int(parameters(version)["plant"]["num_servo"])
+    return -(-(dropped_samples(version) + 2 * spr) // spr)
+
+
+def pes_record(pes_track: ArrayLike, version: int = 1) -> NDArray[np.float64]:
+    """The part of a PES record the score looks at, one row per revolution.
+
+    Parameters
+    ----------
+    pes_track : array_like, shape (F,)
+        Position error at the samples from ``t = 0``, in tracks.
+    version : {1, 2}
+
+    Returns
+    -------
+    ndarray, shape (revolutions, sectors)
+        In % of the track pitch, after the dropped 10 ms, whole revolutions only.
+    """
+    spr = int(parameters(version)["plant"]["num_servo"])
+    x = 100.0 * as_array("pes_track", pes_track, finite=False).reshape(-1)
+    x = x[dropped_samples(version) :]
+    revs = x.size // spr
+    return np.asarray(x[: revs * spr].reshape(revs, spr), dtype=np.float64)
+
+
 def score(pes_track: ArrayLike, version: int = 1) -> PESStatistics:
     """The benchmark's track-following score of a PES record at the samples.
 
@@ -304,7 +358,6 @@ def score(pes_track: ArrayLike, version: int = 1) -> PESStatistics:
         In % of the track pitch: the first 10 ms dropped, whole revolutions of 220
         sectors; ``nrro_3sigma`` is the NRPE 3-sigma, ``rro_pp`` the RPE peak-to-peak.
     """
-    p = parameters(version)["plant"]
-    spr = int(p["num_servo"])
-    drop = int(np.ceil(DROP_S / p["Ts_PES_s"] - 1e-9))
-    return pes_statistics(100.0 * as_array("pes_track", pes_track, finite=False), spr, discard=drop)
+    spr = int(parameters(version)["plant"]["num_servo"])
+    pes = 100.0 * as_array("pes_track", pes_track, finite=False)
+    return pes_statistics(pes, spr, discard=dropped_samples(version))

@@ -105,12 +105,10 @@ def _fig_pes(scores: dict[str, ControllerScores], T: float) -> Any:
     fig, ax = plt.subplots(2, 1, figsize=(9, 7))
     for i, (name, sc) in enumerate(scores.items()):
         x = sc.pes_nominal
-        nrpe = (x - x.mean(axis=0)).reshape(-1)
-        f = np.fft.rfftfreq(nrpe.size, T)
+        f = np.fft.rfftfreq(x.size, T)
         spec = np.abs(np.fft.rfft(x.reshape(-1))) / x.size * 2
         ax[0].loglog(f[1:], spec[1:], color=f"C{i}", lw=0.6, label=name)
         ax[1].plot(np.arange(x.shape[1]), x.mean(axis=0), color=f"C{i}", label=name)
-        del nrpe
     ax[0].set_xlabel("frequency [Hz]")
     ax[0].set_ylabel("|PES| amplitude [% track]")
     ax[0].set_title("PES spectrum, nominal case (after the dropped 10 ms)")

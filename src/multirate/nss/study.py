@@ -264,14 +264,7 @@ def _run_case(task: _Task) -> tuple[CaseScore, NDArray[np.float64] | None]:
     )
     st = drive.score(sim.pe, task.version)
     margins = loop_margins(case.plant, timing, ctrl)
-    pes = None
-    if case.nominal:
-        p = drive.parameters(task.version)["plant"]
-        spr = int(p["num_servo"])
-        drop = int(np.ceil(drive.DROP_S / p["Ts_PES_s"] - 1e-9))
-        x = 100.0 * np.asarray(sim.pe)[drop:]
-        revs = x.size // spr
-        pes = x[: revs * spr].reshape(revs, spr)
+    pes = drive.pes_record(sim.pe, task.version) if case.nominal else None
     return CaseScore(case.id, float(st.nrro_3sigma), float(st.rro_pp), margins), pes
 
 

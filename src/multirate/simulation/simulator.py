@@ -626,8 +626,9 @@ def _fine_maps(
     c_full = np.zeros((lifted.P, 1, lifted.n))
     c_full[..., :n] = c
     maps = [lifted.state_map(s, C=c_full)[:, :, 0, :]]  # (P, K, n_z + N)
-    window = np.column_stack([np.zeros_like(s), s])
-    if dU is not None:
+    gd = None
+    if dU is not None:  # the held disturbance's gains, kept for the state maps too
+        window = np.column_stack([np.zeros_like(s), s])
         gd = held_input_gains(A, -B, mu[:-1] * T, mu[1:] * T, window)  # (P, K, n_aug, N)
         maps.append((c_full[:, None] @ gd)[:, :, 0, :])
         n_frames, _, R = V_last.shape
@@ -638,9 +639,8 @@ def _fine_maps(
 
     def state_map() -> NDArray[np.float64]:
         psi = lifted.state_map(s)[:, :, :n, :]  # (P, K, n, n_z + N)
-        if dU is not None:
-            gd = held_input_gains(A, -B, mu[:-1] * T, mu[1:] * T, window)[:, :, :n, :]
-            psi = np.concatenate([psi, gd], axis=-1)
+        if gd is not None:
+            psi = np.concatenate([psi, gd[:, :, :n, :]], axis=-1)
         m = psi.shape[-1]
         return np.moveaxis(psi, -1, -3).reshape(lifted.P, m, s.size * n)
 

@@ -432,7 +432,7 @@ def _disturbance(r: _Reader, key: str) -> tuple[LTIGenerator, list[float]]:
     return gen, freqs
 
 
-def parse_spec(text: str, source: str = "<spec>", *, base: Path | None = None) -> DesignSpec:
+def parse_spec(text: str, source: str = "<spec>") -> DesignSpec:
     """Parse and check the text of a design file.
 
     Parameters
@@ -441,8 +441,6 @@ def parse_spec(text: str, source: str = "<spec>", *, base: Path | None = None) -
         TOML text.
     source : str, optional
         Its name for messages (a path).
-    base : Path, optional
-        Folder of the file (unused today; relative paths in future keys resolve there).
 
     Returns
     -------
@@ -641,4 +639,4 @@ def load_spec(path: str | Path) -> DesignSpec:
         raise SpecError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SpecError(f"{path}: cannot be read: {exc}") from None
-    return parse_spec(text, str(path), base=p.parent)
+    return parse_spec(text, str(path))
